@@ -1,0 +1,567 @@
+//! The exported FMI 2.0 common and co-simulation C functions. All unsafe code
+//! of the crate lives here: pointer checks, slices from the master's arrays,
+//! and the instance and FMU-state boxes. Every export catches panics, so none
+//! unwinds into the master.
+
+use super::instance::{allowed, Core, FmiError, FmiResult, Instance, Mode};
+use super::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK};
+use model_description::VarType;
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::OnceLock;
+
+type Component = *mut c_void;
+type Status = c_int;
+type FmuState = *mut c_void;
+
+const CO_SIMULATION: c_int = 1;
+const MAGIC: u64 = 0x4675_6c6c_4361_7221; // "FullCar!"
+
+/// An instance as handed to the master: a tag to catch stray pointers, the
+/// instance, and the FMU states it has given out (so foreign ones are refused).
+struct Handle {
+    magic: u64,
+    inst: Instance,
+    states: Vec<*mut Core>,
+}
+
+fn guid() -> &'static str {
+    static GUID: OnceLock<String> = OnceLock::new();
+    GUID.get_or_init(|| crate::vars::model_description().guid())
+}
+
+fn status_of(e: &FmiError) -> Status {
+    match e {
+        FmiError::Discard(_) => DISCARD,
+        _ => ERROR,
+    }
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Runs `f` on the instance behind `c` if its state allows `func`, and turns
+/// the result into an fmi2Status with a log message on failure.
+fn call(c: Component, func: &str, mask: u32, f: impl FnOnce(&mut Handle) -> FmiResult) -> Status {
+    let Some(h) = handle(c) else {
+        return ERROR;
+    };
+    match catch_unwind(AssertUnwindSafe(|| {
+        h.inst.check_mode(mask)?;
+        f(h)
+    })) {
+        Ok(Ok(())) => OK,
+        Ok(Err(e)) => {
+            let cat = if matches!(e, FmiError::Discard(_)) {
+                Category::Discard
+            } else {
+                Category::Error
+            };
+            h.inst.logger.log(cat, format_args!("{func}: {e}"));
+            status_of(&e)
+        }
+        Err(p) => {
+            h.inst.core.mode = Mode::Error;
+            h.inst
+                .logger
+                .fatal(&format!("{func}: internal error ({}); the instance is in state Error", panic_text(&*p)));
+            FATAL
+        }
+    }
+}
+
+fn handle<'a>(c: Component) -> Option<&'a mut Handle> {
+    if c.is_null() {
+        return None;
+    }
+    // SAFETY: a non-NULL fmi2Component is what fmi2Instantiate returned (a leaked Box<Handle>),
+    // not yet freed; the master calls an instance from one thread at a time (FMI 2.0, 2.1.5).
+    let h = unsafe { &mut *(c as *mut Handle) };
+    (h.magic == MAGIC).then_some(h)
+}
+
+/// A slice from a master's array; NULL is fine when n = 0.
+fn slice<'a, T>(p: *const T, n: usize, arg: &'static str) -> FmiResult<&'a [T]> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(FmiError::Null { arg });
+    }
+    // SAFETY: the master passes an array of at least n elements (FMI 2.0 calling convention);
+    // p is non-NULL and n > 0.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+fn slice_mut<'a, T>(p: *mut T, n: usize, arg: &'static str) -> FmiResult<&'a mut [T]> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(FmiError::Null { arg });
+    }
+    // SAFETY: as in `slice`; the master owns the array and lends it for this call only.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn c_str<'a>(p: *const c_char, arg: &'static str) -> FmiResult<&'a str> {
+    if p.is_null() {
+        return Err(FmiError::Null { arg });
+    }
+    // SAFETY: FMI strings are NUL-terminated and valid for the duration of the call.
+    unsafe { CStr::from_ptr(p) }
+        .to_str()
+        .map_err(|_| FmiError::Invalid(format!("{arg} is not valid UTF-8")))
+}
+
+fn out_ptr<'a, T>(p: *mut T, arg: &'static str) -> FmiResult<&'a mut T> {
+    if p.is_null() {
+        return Err(FmiError::Null { arg });
+    }
+    // SAFETY: the master passes a valid pointer to one writable T for this call.
+    Ok(unsafe { &mut *p })
+}
+
+// ---------------------------------------------------------------- common
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetDebugLogging(
+    c: Component,
+    logging_on: c_int,
+    n_categories: usize,
+    categories: *const *const c_char,
+) -> Status {
+    call(c, "fmi2SetDebugLogging", allowed::SET_DEBUG_LOGGING, |h| {
+        let ptrs = slice(categories, n_categories, "categories")?;
+        let names = ptrs
+            .iter()
+            .map(|&p| c_str(p, "categories[i]"))
+            .collect::<FmiResult<Vec<_>>>()?;
+        h.inst
+            .logger
+            .set_debug_logging(logging_on != 0, &names)
+            .map_err(FmiError::Invalid)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Instantiate(
+    instance_name: *const c_char,
+    fmu_type: c_int,
+    fmu_guid: *const c_char,
+    _resource_location: *const c_char,
+    functions: *const CallbackFunctions,
+    _visible: c_int,
+    logging_on: c_int,
+) -> Component {
+    catch_unwind(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL, points to the master's fmi2CallbackFunctions; copied, since the
+        // master may free its struct after this call.
+        let callbacks = unsafe { *functions };
+        let name = c_str(instance_name, "instanceName").unwrap_or("");
+        let logger = Logger::new(callbacks, if name.is_empty() { "FullCar" } else { name }, logging_on != 0);
+        let fail = |msg: String| {
+            logger.log(Category::Error, format_args!("fmi2Instantiate: {msg}"));
+            std::ptr::null_mut()
+        };
+        if name.is_empty() {
+            return fail("instanceName must be a non-empty string".into());
+        }
+        if fmu_type != CO_SIMULATION {
+            return fail(format!(
+                "fmuType = {fmu_type}: FullCar is a co-simulation FMU (fmi2CoSimulation = 1)"
+            ));
+        }
+        match c_str(fmu_guid, "fmuGUID") {
+            Ok(g) if g == guid() => {}
+            Ok(g) => return fail(format!("fmuGUID {g} does not match this binary's {}", guid())),
+            Err(e) => return fail(e.to_string()),
+        }
+        let h = Box::new(Handle {
+            magic: MAGIC,
+            inst: Instance::new(logger),
+            states: Vec::new(),
+        });
+        Box::into_raw(h) as Component
+    })
+    .unwrap_or(std::ptr::null_mut())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2FreeInstance(c: Component) {
+    let _ = catch_unwind(|| {
+        if handle(c).is_none() {
+            return;
+        }
+        // SAFETY: `handle` checked that c is a live Box<Handle> from fmi2Instantiate; the
+        // master gives it up with this call, so it is freed exactly once. The tag is cleared
+        // first so that a second free of the same pointer is more likely to be caught.
+        let mut h = unsafe { Box::from_raw(c as *mut Handle) };
+        h.magic = 0;
+        for s in h.states.drain(..) {
+            // SAFETY: every pointer in `states` is a live Box<Core> made by fmi2GetFMUstate.
+            drop(unsafe { Box::from_raw(s) });
+        }
+    });
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: Component,
+    tolerance_defined: c_int,
+    tolerance: f64,
+    start_time: f64,
+    stop_time_defined: c_int,
+    stop_time: f64,
+) -> Status {
+    call(c, "fmi2SetupExperiment", allowed::SETUP_EXPERIMENT, |h| {
+        h.inst.setup_experiment(
+            (tolerance_defined != 0).then_some(tolerance),
+            start_time,
+            (stop_time_defined != 0).then_some(stop_time),
+        )
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: Component) -> Status {
+    call(c, "fmi2EnterInitializationMode", allowed::ENTER_INIT, |h| {
+        h.inst.enter_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
+    call(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, |h| {
+        h.inst.exit_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: Component) -> Status {
+    call(c, "fmi2Terminate", allowed::TERMINATE, |h| h.inst.terminate())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: Component) -> Status {
+    call(c, "fmi2Reset", allowed::RESET, |h| {
+        h.inst.reset();
+        Ok(())
+    })
+}
+
+// ---------------------------------------------------------------- get / set
+
+fn get_as<T: Copy>(
+    c: Component,
+    func: &str,
+    ty: VarType,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *mut T,
+    conv: impl Fn(f64) -> T,
+) -> Status {
+    call(c, func, allowed::GET, |h| {
+        let vrs = slice(vr, nvr, "vr")?;
+        let out = slice_mut(value, nvr, "value")?;
+        let mut buf = vec![0.0; nvr];
+        h.inst.get_values(ty, vrs, &mut buf)?;
+        for (o, v) in out.iter_mut().zip(buf) {
+            *o = conv(v);
+        }
+        Ok(())
+    })
+}
+
+fn set_as<T: Copy>(
+    c: Component,
+    func: &str,
+    ty: VarType,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *const T,
+    conv: impl Fn(T) -> f64,
+) -> Status {
+    call(c, func, allowed::SET_REAL, |h| {
+        let vrs = slice(vr, nvr, "vr")?;
+        let vals: Vec<f64> = slice(value, nvr, "value")?.iter().map(|&v| conv(v)).collect();
+        h.inst.set_values(ty, vrs, &vals)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetReal(c: Component, vr: *const c_uint, nvr: usize, value: *mut f64) -> Status {
+    get_as(c, "fmi2GetReal", VarType::Real, vr, nvr, value, |v| v)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetInteger(c: Component, vr: *const c_uint, nvr: usize, value: *mut c_int) -> Status {
+    get_as(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| v as c_int)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetBoolean(c: Component, vr: *const c_uint, nvr: usize, value: *mut c_int) -> Status {
+    get_as(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| (v != 0.0) as c_int)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetString(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    _value: *mut *const c_char,
+) -> Status {
+    call(c, "fmi2GetString", allowed::GET, |_| {
+        // FullCar has no String variables: any value reference is unknown
+        match slice(vr, nvr, "vr")?.first() {
+            Some(&vr) => Err(FmiError::UnknownVr { vr }),
+            None => Ok(()),
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetReal(c: Component, vr: *const c_uint, nvr: usize, value: *const f64) -> Status {
+    set_as(c, "fmi2SetReal", VarType::Real, vr, nvr, value, |v| v)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetInteger(c: Component, vr: *const c_uint, nvr: usize, value: *const c_int) -> Status {
+    set_as(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| v as f64)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetBoolean(c: Component, vr: *const c_uint, nvr: usize, value: *const c_int) -> Status {
+    set_as(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| (v != 0) as u8 as f64)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetString(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    _value: *const *const c_char,
+) -> Status {
+    call(c, "fmi2SetString", allowed::SET_INT, |_| {
+        match slice(vr, nvr, "vr")?.first() {
+            Some(&vr) => Err(FmiError::UnknownVr { vr }),
+            None => Ok(()),
+        }
+    })
+}
+
+// ---------------------------------------------------------------- FMU state
+
+#[no_mangle]
+pub extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> Status {
+    call(c, "fmi2GetFMUstate", allowed::FMU_STATE, |h| {
+        let slot = out_ptr(state, "FMUstate")?;
+        let existing = *slot as *mut Core;
+        if !existing.is_null() && h.states.contains(&existing) {
+            // SAFETY: `existing` is a live Box<Core> this instance made (it is in `states`).
+            unsafe { *existing = h.inst.core.clone() };
+        } else {
+            let p = Box::into_raw(Box::new(h.inst.core.clone()));
+            h.states.push(p);
+            *slot = p as FmuState;
+        }
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> Status {
+    call(c, "fmi2SetFMUstate", allowed::FMU_STATE, |h| {
+        let p = state as *mut Core;
+        if !h.states.contains(&p) {
+            return Err(FmiError::Invalid(
+                "FMUstate was not made by fmi2GetFMUstate of this instance (or is freed)".into(),
+            ));
+        }
+        // SAFETY: `p` is a live Box<Core> this instance made (it is in `states`).
+        h.inst.core = unsafe { (*p).clone() };
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> Status {
+    call(c, "fmi2FreeFMUstate", allowed::FMU_STATE, |h| {
+        let slot = out_ptr(state, "FMUstate")?;
+        let p = *slot as *mut Core;
+        if p.is_null() {
+            return Ok(());
+        }
+        let Some(i) = h.states.iter().position(|&s| s == p) else {
+            return Err(FmiError::Invalid(
+                "FMUstate was not made by fmi2GetFMUstate of this instance (or is freed)".into(),
+            ));
+        };
+        h.states.swap_remove(i);
+        // SAFETY: `p` was a live Box<Core> of this instance and is now removed from `states`,
+        // so it is freed exactly once.
+        drop(unsafe { Box::from_raw(p) });
+        *slot = std::ptr::null_mut();
+        Ok(())
+    })
+}
+
+const NO_SERIALIZATION: &str =
+    "FMU state serialization is not provided by this version (canSerializeFMUstate = false)";
+
+#[no_mangle]
+pub extern "C" fn fmi2SerializedFMUstateSize(c: Component, _state: FmuState, _size: *mut usize) -> Status {
+    call(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |_| {
+        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SerializeFMUstate(c: Component, _state: FmuState, _bytes: *mut c_char, _size: usize) -> Status {
+    call(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |_| {
+        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DeSerializeFMUstate(
+    c: Component,
+    _bytes: *const c_char,
+    _size: usize,
+    _state: *mut FmuState,
+) -> Status {
+    call(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |_| {
+        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: Component,
+    _unknown: *const c_uint,
+    _n_unknown: usize,
+    _known: *const c_uint,
+    _n_known: usize,
+    _dv_known: *const f64,
+    _dv_unknown: *mut f64,
+) -> Status {
+    call(c, "fmi2GetDirectionalDerivative", allowed::DIRECTIONAL, |_| {
+        Err(FmiError::Unsupported(
+            "directional derivatives are not provided (providesDirectionalDerivative = false)",
+        ))
+    })
+}
+
+// ---------------------------------------------------------------- co-simulation
+
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    order: *const c_int,
+    value: *const f64,
+) -> Status {
+    call(c, "fmi2SetRealInputDerivatives", allowed::SET_INPUT_DERIVATIVES, |h| {
+        let vrs = slice(vr, nvr, "vr")?;
+        let orders = slice(order, nvr, "order")?;
+        let values = slice(value, nvr, "value")?;
+        h.inst.set_input_derivatives(vrs, orders, values)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    order: *const c_int,
+    value: *mut f64,
+) -> Status {
+    call(c, "fmi2GetRealOutputDerivatives", allowed::GET_OUTPUT_DERIVATIVES, |h| {
+        let vrs = slice(vr, nvr, "vr")?;
+        let orders = slice(order, nvr, "order")?;
+        let out = slice_mut(value, nvr, "value")?;
+        h.inst.get_output_derivatives(vrs, orders, out)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(c: Component, current: f64, step: f64, _no_prior_state: c_int) -> Status {
+    call(c, "fmi2DoStep", allowed::DO_STEP, |h| h.inst.do_step(current, step))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: Component) -> Status {
+    call(c, "fmi2CancelStep", allowed::CANCEL_STEP, |_| Ok(()))
+}
+
+const DO_STEP_STATUS: c_int = 0;
+const PENDING_STATUS: c_int = 1;
+const LAST_SUCCESSFUL_TIME: c_int = 2;
+const TERMINATED: c_int = 3;
+
+fn no_async(kind: c_int) -> FmiError {
+    FmiError::Invalid(match kind {
+        DO_STEP_STATUS | PENDING_STATUS => format!(
+            "status kind {kind} is only defined after fmi2DoStep returned fmi2Pending, which \
+             this FMU never does (canRunAsynchronuously = false)"
+        ),
+        _ => format!("status kind {kind} is not defined for this function"),
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -> Status {
+    call(c, "fmi2GetStatus", allowed::STATUS, |_| Err(no_async(kind)))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut f64) -> Status {
+    call(c, "fmi2GetRealStatus", allowed::STATUS, |h| {
+        if kind != LAST_SUCCESSFUL_TIME {
+            return Err(no_async(kind));
+        }
+        *out_ptr(value, "value")? = h.inst.core.last_successful_time;
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut c_int) -> Status {
+    call(c, "fmi2GetIntegerStatus", allowed::STATUS, |_| Err(no_async(kind)))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut c_int) -> Status {
+    call(c, "fmi2GetBooleanStatus", allowed::STATUS, |h| {
+        if kind != TERMINATED {
+            return Err(no_async(kind));
+        }
+        // after a failed step the simulation cannot go on: the master should terminate
+        *out_ptr(value, "value")? = (h.inst.core.mode == Mode::StepFailed) as c_int;
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *const c_char) -> Status {
+    call(c, "fmi2GetStringStatus", allowed::STATUS, |_| Err(no_async(kind)))
+}

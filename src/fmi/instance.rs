@@ -1,0 +1,516 @@
+//! One FMU instance behind the C ABI: the FMI 2.0 co-simulation state
+//! machine, get/set through the variable table, and doStep. Safe Rust with
+//! typed errors; `ffi.rs` turns them into fmi2Status and log messages.
+
+use super::log::{Category, Logger};
+use crate::road::Ramp;
+use crate::sim::{Config, Inputs, Sim};
+use crate::vars::{Access, Snapshot, Var, VARS};
+use model_description::{Causality, VarType};
+
+/// FMI 2.0 co-simulation states (a bit each, for the allowed-state masks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    StepFailed = 8,
+    Terminated = 16,
+    Error = 32,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Instantiated => "Instantiated",
+            Mode::InitializationMode => "InitializationMode",
+            Mode::StepComplete => "StepComplete",
+            Mode::StepFailed => "StepFailed",
+            Mode::Terminated => "Terminated",
+            Mode::Error => "Error",
+        }
+    }
+}
+
+/// Allowed-state masks of FMI 2.0 CS (standard, section 4.2.4).
+pub mod allowed {
+    use super::Mode::*;
+    const ANY: u32 = Instantiated as u32
+        | InitializationMode as u32
+        | StepComplete as u32
+        | StepFailed as u32
+        | Terminated as u32
+        | Error as u32;
+    pub const SET_DEBUG_LOGGING: u32 = ANY;
+    pub const SETUP_EXPERIMENT: u32 = Instantiated as u32;
+    pub const ENTER_INIT: u32 = Instantiated as u32;
+    pub const EXIT_INIT: u32 = InitializationMode as u32;
+    pub const TERMINATE: u32 = StepComplete as u32 | StepFailed as u32;
+    pub const RESET: u32 = ANY;
+    pub const GET: u32 = ANY & !(Instantiated as u32);
+    pub const SET_REAL: u32 = Instantiated as u32 | InitializationMode as u32 | StepComplete as u32;
+    pub const SET_INT: u32 = SET_REAL;
+    pub const FMU_STATE: u32 = ANY;
+    pub const DIRECTIONAL: u32 = GET;
+    pub const SET_INPUT_DERIVATIVES: u32 = SET_REAL;
+    pub const GET_OUTPUT_DERIVATIVES: u32 =
+        StepComplete as u32 | StepFailed as u32 | Terminated as u32 | Error as u32;
+    pub const DO_STEP: u32 = StepComplete as u32;
+    pub const STATUS: u32 = StepComplete as u32 | StepFailed as u32 | Terminated as u32;
+    /// CancelStep is only legal while an asynchronous step runs; this FMU has none.
+    pub const CANCEL_STEP: u32 = 0;
+}
+
+/// Everything that went wrong in a call, with what the log message needs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FmiError {
+    IllegalCall { mode: Mode },
+    Null { arg: &'static str },
+    UnknownVr { vr: u32 },
+    WrongType { vr: u32, name: &'static str, want: VarType },
+    NotSettable { name: &'static str, why: &'static str },
+    BadValue { name: &'static str, value: f64, rule: String },
+    Invalid(String),
+    /// a step that could not be completed: fmi2Discard
+    Discard(String),
+    Unsupported(&'static str),
+}
+
+impl std::fmt::Display for FmiError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FmiError::IllegalCall { mode } => write!(f, "illegal call in state {}", mode.name()),
+            FmiError::Null { arg } => write!(f, "argument {arg} is NULL"),
+            FmiError::UnknownVr { vr } => write!(f, "unknown value reference {vr}"),
+            FmiError::WrongType { vr, name, want } => {
+                write!(f, "value reference {vr} ({name}) is not of type {want:?}")
+            }
+            FmiError::NotSettable { name, why } => write!(f, "{name} cannot be set: {why}"),
+            FmiError::BadValue { name, value, rule } => {
+                write!(f, "{name} = {value:?} is invalid: {rule}")
+            }
+            FmiError::Invalid(m) | FmiError::Discard(m) => f.write_str(m),
+            FmiError::Unsupported(m) => f.write_str(m),
+        }
+    }
+}
+
+pub type FmiResult<T = ()> = Result<T, FmiError>;
+
+/// The part of an instance that an FMU state saves and restores.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Core {
+    pub mode: Mode,
+    pub sim: Sim,
+    /// inputs as set by the master, applied at the next doStep
+    pub inputs: Inputs,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    /// current communication point
+    pub t_comm: f64,
+    pub last_successful_time: f64,
+    snapshot: Snapshot,
+    dirty: bool,
+}
+
+impl Core {
+    pub fn new() -> Core {
+        Core {
+            mode: Mode::Instantiated,
+            sim: Sim::new(Config::default()),
+            inputs: Inputs::default(),
+            start_time: 0.0,
+            stop_time: None,
+            t_comm: 0.0,
+            last_successful_time: 0.0,
+            snapshot: Snapshot::default(),
+            dirty: true,
+        }
+    }
+}
+
+/// An FMU instance.
+pub struct Instance {
+    pub logger: Logger,
+    pub core: Core,
+}
+
+/// Relative slack for communication points that masters accumulate with round-off.
+const T_SLACK: f64 = 1e-9;
+
+impl Instance {
+    pub fn new(logger: Logger) -> Instance {
+        Instance {
+            logger,
+            core: Core::new(),
+        }
+    }
+
+    pub fn check_mode(&self, mask: u32) -> FmiResult {
+        if self.core.mode as u32 & mask != 0 {
+            Ok(())
+        } else {
+            Err(FmiError::IllegalCall {
+                mode: self.core.mode,
+            })
+        }
+    }
+
+    fn var(vr: u32, want: VarType) -> FmiResult<&'static Var> {
+        let v = VARS.get(vr as usize).ok_or(FmiError::UnknownVr { vr })?;
+        if v.ty != want {
+            return Err(FmiError::WrongType {
+                vr,
+                name: v.name,
+                want,
+            });
+        }
+        Ok(v)
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> FmiResult {
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+                return Err(FmiError::BadValue {
+                    name: "tolerance",
+                    value: tol,
+                    rule: "must be in (0, 1)".into(),
+                });
+            }
+        }
+        if !start.is_finite() {
+            return Err(FmiError::BadValue {
+                name: "startTime",
+                value: start,
+                rule: "must be finite".into(),
+            });
+        }
+        if let Some(stop) = stop {
+            if !(stop.is_finite() && stop >= start) {
+                return Err(FmiError::BadValue {
+                    name: "stopTime",
+                    value: stop,
+                    rule: format!("must be finite and >= startTime = {start:?}"),
+                });
+            }
+        }
+        if let Some(tol) = tolerance {
+            self.core.sim.cfg.tolerance = tol;
+        }
+        self.core.start_time = start;
+        self.core.stop_time = stop;
+        self.core.dirty = true;
+        Ok(())
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> FmiResult {
+        self.core.mode = Mode::InitializationMode;
+        self.core.dirty = true;
+        Ok(())
+    }
+
+    /// Validates every parameter and starts the run at the start time.
+    pub fn exit_initialization_mode(&mut self) -> FmiResult {
+        let t0 = self.core.start_time;
+        self.core.sim.start(t0).map_err(|e| FmiError::BadValue {
+            name: e.name,
+            value: e.value,
+            rule: e.rule,
+        })?;
+        self.core.sim.set_inputs(self.core.inputs);
+        self.core.t_comm = t0;
+        self.core.last_successful_time = t0;
+        self.core.mode = Mode::StepComplete;
+        self.core.dirty = true;
+        self.logger.log(Category::Events, format_args!("initialized at t = {t0:?} s"));
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> FmiResult {
+        let c = self.core.sim.counters();
+        self.logger.log(
+            Category::Solver,
+            format_args!(
+                "solver statistics: {} accepted steps, {} rejected steps, {} right-hand-side evaluations, t = {:?} s",
+                c.accepted,
+                c.rejected,
+                c.nfev,
+                self.core.sim.t()
+            ),
+        );
+        self.core.mode = Mode::Terminated;
+        Ok(())
+    }
+
+    pub fn reset(&mut self) {
+        self.core = Core::new();
+        self.logger.log(Category::Events, format_args!("reset to the start values"));
+    }
+
+    /// Outputs are computed once after a change, then served from the snapshot.
+    fn snapshot(&mut self) -> FmiResult<&Snapshot> {
+        if self.core.dirty {
+            let snap = if self.core.sim.is_started() {
+                Snapshot::of(&self.core.sim)
+            } else {
+                // initialization mode: outputs of the start values
+                let mut trial = self.core.sim.clone();
+                trial.start(self.core.start_time).map_err(|e| FmiError::BadValue {
+                    name: e.name,
+                    value: e.value,
+                    rule: e.rule,
+                })?;
+                trial.set_inputs(self.core.inputs);
+                Snapshot::of(&trial)
+            };
+            self.core.snapshot = snap;
+            self.core.dirty = false;
+        }
+        Ok(&self.core.snapshot)
+    }
+
+    /// Value of one variable as f64 (Integer and Boolean too).
+    fn get(&mut self, v: &Var) -> FmiResult<f64> {
+        Ok(match v.access {
+            Access::Time => {
+                if self.core.sim.is_started() {
+                    self.core.sim.t()
+                } else {
+                    self.core.start_time
+                }
+            }
+            Access::Param { get, .. } => get(&self.core.sim.cfg),
+            Access::Calculated(get) => get(&self.core.sim.cfg),
+            Access::Input(k) => {
+                let r = input_slot(&self.core.inputs, k);
+                r.at(self.core.t_comm)
+            }
+            Access::Output(get) => get(self.snapshot()?),
+        })
+    }
+
+    pub fn get_values(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> FmiResult {
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            let v = Self::var(vr, ty)?;
+            *o = self.get(v)?;
+        }
+        Ok(())
+    }
+
+    /// Checks one value against the table and the current state, without applying it.
+    fn check_set(&self, v: &Var, value: f64) -> FmiResult {
+        let mode = self.core.mode;
+        match v.access {
+            Access::Param { .. } => {
+                if !matches!(mode, Mode::Instantiated | Mode::InitializationMode) {
+                    return Err(FmiError::NotSettable {
+                        name: v.name,
+                        why: "a fixed parameter can only be set before fmi2ExitInitializationMode",
+                    });
+                }
+            }
+            Access::Input(_) => {}
+            Access::Time => {
+                return Err(FmiError::NotSettable {
+                    name: v.name,
+                    why: "it is the independent variable",
+                })
+            }
+            Access::Calculated(_) => {
+                return Err(FmiError::NotSettable {
+                    name: v.name,
+                    why: "it is a calculated parameter",
+                })
+            }
+            Access::Output(_) => {
+                return Err(FmiError::NotSettable {
+                    name: v.name,
+                    why: "it is an output",
+                })
+            }
+        }
+        let range = |lo: Option<f64>, hi: Option<f64>| -> String {
+            match (lo, hi) {
+                (Some(l), Some(h)) => format!("must be finite and in [{l:?}, {h:?}]"),
+                (Some(l), None) => format!("must be finite and >= {l:?}"),
+                (None, Some(h)) => format!("must be finite and <= {h:?}"),
+                (None, None) => "must be finite".into(),
+            }
+        };
+        let ok = value.is_finite()
+            && v.min.is_none_or(|m| value >= m)
+            && v.max.is_none_or(|m| value <= m);
+        if !ok {
+            return Err(FmiError::BadValue {
+                name: v.name,
+                value,
+                rule: range(v.min, v.max),
+            });
+        }
+        Ok(())
+    }
+
+    fn apply_set(&mut self, v: &Var, value: f64) {
+        match v.access {
+            Access::Param { set, .. } => set(&mut self.core.sim.cfg, value),
+            Access::Input(k) => {
+                *input_slot_mut(&mut self.core.inputs, k) = Ramp {
+                    value,
+                    slope: 0.0,
+                    t0: self.core.t_comm,
+                }
+            }
+            _ => unreachable!("check_set refuses the other kinds"),
+        }
+        self.core.dirty = true;
+    }
+
+    /// Sets all values or none: every value is checked before any is applied.
+    pub fn set_values(&mut self, ty: VarType, vrs: &[u32], values: &[f64]) -> FmiResult {
+        let mut rows = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = Self::var(vr, ty)?;
+            self.check_set(v, value)?;
+            rows.push(v);
+        }
+        for (v, &value) in rows.into_iter().zip(values) {
+            self.apply_set(v, value);
+        }
+        Ok(())
+    }
+
+    pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> FmiResult {
+        let mut slots = Vec::with_capacity(vrs.len());
+        for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
+            let v = Self::var(vr, VarType::Real)?;
+            let Access::Input(k) = v.access else {
+                return Err(FmiError::NotSettable {
+                    name: v.name,
+                    why: "input derivatives can only be set for inputs",
+                });
+            };
+            if order != 1 {
+                return Err(FmiError::BadValue {
+                    name: v.name,
+                    value: order as f64,
+                    rule: "derivative order must be 1 (the FMU interpolates inputs linearly)".into(),
+                });
+            }
+            if !value.is_finite() {
+                return Err(FmiError::BadValue {
+                    name: v.name,
+                    value,
+                    rule: "the derivative must be finite".into(),
+                });
+            }
+            slots.push((k, value));
+        }
+        let t = self.core.t_comm;
+        for (k, slope) in slots {
+            let r = input_slot_mut(&mut self.core.inputs, k);
+            *r = Ramp {
+                value: r.at(t),
+                slope,
+                t0: t,
+            };
+        }
+        self.core.dirty = true;
+        Ok(())
+    }
+
+    pub fn get_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], out: &mut [f64]) -> FmiResult {
+        let snap = *self.snapshot()?;
+        for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
+            let v = Self::var(vr, VarType::Real)?;
+            if v.causality != Causality::Output {
+                return Err(FmiError::Invalid(format!("{} is not an output", v.name)));
+            }
+            if order != 1 {
+                return Err(FmiError::BadValue {
+                    name: v.name,
+                    value: order as f64,
+                    rule: "only order 1 is provided (maxOutputDerivativeOrder = 1)".into(),
+                });
+            }
+            let i = crate::vars::STATE_NAMES
+                .iter()
+                .position(|&n| n == v.name)
+                .ok_or_else(|| {
+                    FmiError::Invalid(format!(
+                        "the derivative of {} is not known to the model (only positions and velocities)",
+                        v.name
+                    ))
+                })?;
+            *o = snap.dx[i];
+        }
+        Ok(())
+    }
+
+    pub fn do_step(&mut self, current: f64, h: f64) -> FmiResult {
+        let t = self.core.t_comm;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmiError::BadValue {
+                name: "communicationStepSize",
+                value: h,
+                rule: "must be finite and > 0".into(),
+            });
+        }
+        if !current.is_finite() || (current - t).abs() > T_SLACK * t.abs().max(1.0) {
+            return Err(FmiError::BadValue {
+                name: "currentCommunicationPoint",
+                value: current,
+                rule: format!("must equal the FMU time {t:?} s (last point + last step)"),
+            });
+        }
+        let t_end = current + h;
+        if let Some(stop) = self.core.stop_time {
+            if t_end > stop + T_SLACK * stop.abs().max(1.0) {
+                return Err(FmiError::BadValue {
+                    name: "communicationStepSize",
+                    value: h,
+                    rule: format!("the step ends at {t_end:?} s, after the stop time {stop:?} s"),
+                });
+            }
+        }
+        self.core.sim.set_inputs(self.core.inputs);
+        self.core.dirty = true;
+        match self.core.sim.advance(t_end) {
+            Ok(()) => {
+                let snap = *self.snapshot()?;
+                if snap.x.iter().chain(&snap.acc).any(|v| !v.is_finite()) {
+                    self.core.mode = Mode::StepFailed;
+                    return Err(FmiError::Discard(format!(
+                        "the solution is not finite at t = {t_end:?} s"
+                    )));
+                }
+                self.core.t_comm = t_end;
+                self.core.last_successful_time = t_end;
+                Ok(())
+            }
+            Err(e) => {
+                self.core.mode = Mode::StepFailed;
+                self.core.last_successful_time = self.core.sim.t();
+                Err(FmiError::Discard(format!(
+                    "step from {current:?} s to {t_end:?} s failed: {e}; last successful time {:?} s",
+                    self.core.sim.t()
+                )))
+            }
+        }
+    }
+}
+
+fn input_slot(inputs: &Inputs, k: usize) -> Ramp {
+    if k < 4 {
+        inputs.road[k]
+    } else {
+        inputs.f_act[k - 4]
+    }
+}
+
+fn input_slot_mut(inputs: &mut Inputs, k: usize) -> &mut Ramp {
+    if k < 4 {
+        &mut inputs.road[k]
+    } else {
+        &mut inputs.f_act[k - 4]
+    }
+}

@@ -1,0 +1,130 @@
+//! The master's logger: categories, loggingOn, and the one unsafe call of
+//! the variadic C function.
+
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+
+/// fmi2CallbackLogger: printf-style and variadic; Rust only calls it.
+pub type LoggerFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+/// fmi2CallbackFunctions, field for field.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct CallbackFunctions {
+    pub logger: Option<LoggerFn>,
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    pub component_environment: *mut c_void,
+}
+
+/// The log categories of modelDescription.xml, in its order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Category {
+    Error = 0,
+    #[allow(dead_code)]
+    Warning = 1,
+    Discard = 2,
+    Events = 3,
+    Solver = 4,
+}
+
+const N_CATEGORIES: usize = 5;
+const CATEGORY_NAMES: [&CStr; N_CATEGORIES] = [
+    c"logStatusError",
+    c"logStatusWarning",
+    c"logStatusDiscard",
+    c"logEvents",
+    c"logSolver",
+];
+
+/// fmi2Status values.
+pub const OK: c_int = 0;
+pub const WARNING: c_int = 1;
+pub const DISCARD: c_int = 2;
+pub const ERROR: c_int = 3;
+pub const FATAL: c_int = 4;
+
+pub struct Logger {
+    callbacks: CallbackFunctions,
+    instance_name: CString,
+    logging_on: bool,
+    enabled: [bool; N_CATEGORIES],
+}
+
+impl Logger {
+    pub fn new(callbacks: CallbackFunctions, instance_name: &str, logging_on: bool) -> Logger {
+        Logger {
+            callbacks,
+            instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
+            logging_on,
+            enabled: [true; N_CATEGORIES],
+        }
+    }
+
+    /// fmi2SetDebugLogging: no categories means all of them.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+        let mut chosen = Vec::with_capacity(categories.len());
+        for name in categories {
+            let i = CATEGORY_NAMES
+                .iter()
+                .position(|c| c.to_bytes() == name.as_bytes())
+                .ok_or_else(|| {
+                    let known: Vec<_> = CATEGORY_NAMES.iter().map(|c| c.to_string_lossy()).collect();
+                    format!("unknown log category {name:?} (known: {})", known.join(", "))
+                })?;
+            chosen.push(i);
+        }
+        self.logging_on = on;
+        if chosen.is_empty() {
+            self.enabled = [on; N_CATEGORIES];
+        } else {
+            for i in chosen {
+                self.enabled[i] = on;
+            }
+        }
+        Ok(())
+    }
+
+    /// Errors, discards and warnings always reach the master; the other
+    /// categories only with loggingOn and the category enabled.
+    pub fn log(&self, category: Category, message: std::fmt::Arguments<'_>) {
+        let status = match category {
+            Category::Error => ERROR,
+            Category::Warning => WARNING,
+            Category::Discard => DISCARD,
+            _ => OK,
+        };
+        let always = status != OK;
+        if !always && !(self.logging_on && self.enabled[category as usize]) {
+            return;
+        }
+        self.emit(status, CATEGORY_NAMES[category as usize], &message.to_string());
+    }
+
+    /// A message after a panic, with status fmi2Fatal.
+    pub fn fatal(&self, message: &str) {
+        self.emit(FATAL, CATEGORY_NAMES[Category::Error as usize], message);
+    }
+
+    fn emit(&self, status: c_int, category: &CStr, message: &str) {
+        let Some(logger) = self.callbacks.logger else {
+            return;
+        };
+        // '#' starts a value-reference escape in FMI messages; '##' is a literal '#'
+        let text = CString::new(message.replace('#', "##").replace('\0', " ")).unwrap_or_default();
+        // SAFETY: `logger` is the master's fmi2CallbackLogger; every pointer passed is a valid
+        // NUL-terminated string that outlives the call, and the message goes through a literal
+        // "%s" format so that no '%' in it is read as a conversion.
+        unsafe {
+            logger(
+                self.callbacks.component_environment,
+                self.instance_name.as_ptr(),
+                status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            );
+        }
+    }
+}

@@ -1,0 +1,323 @@
+//! Physics of the nonlinear full-car model with a front stabilizer bar
+//! (SPEC section 1, paper Eqs. 1-9). Nothing here knows about FMI or about
+//! the solver: it maps a state, a road and actuator forces to derivatives.
+
+/// Number of mechanical states: 7 positions followed by 7 velocities.
+pub const NX: usize = 14;
+
+/// Index of each position in the state vector; the matching velocity is at `+ 7`.
+pub const Z_S: usize = 0;
+pub const PHI: usize = 1;
+pub const THETA: usize = 2;
+/// First wheel heave; wheels are `Z_U + j` for j in [`FL`, `FR`, `RL`, `RR`].
+pub const Z_U: usize = 3;
+/// Offset from a position to its velocity.
+pub const VEL: usize = 7;
+
+/// Corner indices, in the order fl, fr, rl, rr used everywhere.
+pub const FL: usize = 0;
+pub const FR: usize = 1;
+pub const RL: usize = 2;
+pub const RR: usize = 3;
+pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
+
+/// Roll sign rho_j of each corner (+1 left, -1 right), SPEC 1.1.
+const RHO: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
+
+/// Car parameters by their SPEC 1.5 names (paper Table 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarParams {
+    pub m_s: f64,
+    pub i_phi: f64,
+    pub i_theta: f64,
+    pub m_u_front: f64,
+    pub m_u_rear: f64,
+    pub k_lin_front: f64,
+    pub k_lin_rear: f64,
+    pub k_nl_front: f64,
+    pub k_nl_rear: f64,
+    pub c_lin_front: f64,
+    pub c_lin_rear: f64,
+    pub c_nl_front: f64,
+    pub c_nl_rear: f64,
+    pub c_asym_front: f64,
+    pub c_asym_rear: f64,
+    pub k_tire_front: f64,
+    pub k_tire_rear: f64,
+    pub a: f64,
+    pub b: f64,
+    pub s: f64,
+    pub k_bar_ref: f64,
+    pub sigma: f64,
+}
+
+impl Default for CarParams {
+    /// Paper Table 1 / SPEC 1.5.
+    fn default() -> Self {
+        CarParams {
+            m_s: 1500.0,
+            i_phi: 460.0,
+            i_theta: 2160.0,
+            m_u_front: 40.0,
+            m_u_rear: 40.0,
+            k_lin_front: 23500.0,
+            k_lin_rear: 23800.0,
+            k_nl_front: 2.35e6,
+            k_nl_rear: 2.38e6,
+            c_lin_front: 700.0,
+            c_lin_rear: 700.0,
+            c_nl_front: 400.0,
+            c_nl_rear: 400.0,
+            c_asym_front: 200.0,
+            c_asym_rear: 200.0,
+            k_tire_front: 190000.0,
+            k_tire_rear: 190000.0,
+            a: 1.4,
+            b: 1.7,
+            s: 3.0,
+            k_bar_ref: 245000.0,
+            sigma: 1.0,
+        }
+    }
+}
+
+/// A parameter outside its valid range: names the parameter, its value and the range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    pub name: &'static str,
+    pub value: f64,
+    pub rule: String,
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} = {:?} is invalid: {}", self.name, self.value, self.rule)
+    }
+}
+
+/// Checks one value; `rule` is the text that the error shows.
+pub(crate) fn check(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    rule: impl Into<String>,
+) -> Result<(), ParamError> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(ParamError {
+            name,
+            value,
+            rule: rule.into(),
+        })
+    }
+}
+
+impl CarParams {
+    /// k_bar = sigma * k_bar_ref (paper Eq. 8/9), the torsional rate of the bar.
+    pub fn k_bar(&self) -> f64 {
+        self.sigma * self.k_bar_ref
+    }
+
+    /// Physical ranges. The damper is monotone in u-dot (so the motion is
+    /// unique) only while c_lin > |c_asym| (SPEC 1.2).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("m_s", self.m_s),
+            ("I_phi", self.i_phi),
+            ("I_theta", self.i_theta),
+            ("m_u_front", self.m_u_front),
+            ("m_u_rear", self.m_u_rear),
+            ("a", self.a),
+            ("b", self.b),
+            ("s", self.s),
+        ];
+        for (name, v) in positive {
+            check(name, v, v > 0.0, "must be finite and > 0")?;
+        }
+        let non_negative = [
+            ("k_lin_front", self.k_lin_front),
+            ("k_lin_rear", self.k_lin_rear),
+            ("k_nl_front", self.k_nl_front),
+            ("k_nl_rear", self.k_nl_rear),
+            ("c_nl_front", self.c_nl_front),
+            ("c_nl_rear", self.c_nl_rear),
+            ("k_tire_front", self.k_tire_front),
+            ("k_tire_rear", self.k_tire_rear),
+            ("k_bar_ref", self.k_bar_ref),
+            ("sigma", self.sigma),
+        ];
+        for (name, v) in non_negative {
+            check(name, v, v >= 0.0, "must be finite and >= 0")?;
+        }
+        for (name, c_lin, c_asym) in [
+            ("c_asym_front", self.c_lin_front, self.c_asym_front),
+            ("c_asym_rear", self.c_lin_rear, self.c_asym_rear),
+        ] {
+            let lin = if name.ends_with("front") {
+                "c_lin_front"
+            } else {
+                "c_lin_rear"
+            };
+            check(lin, c_lin, c_lin > 0.0, "must be finite and > 0")?;
+            check(
+                name,
+                c_asym,
+                c_asym.abs() < c_lin,
+                format!("must satisfy |{name}| < {lin} = {c_lin:?} (monotone damper, SPEC 1.2)"),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything the right-hand side needs, laid out per corner for speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Car {
+    k_lin: [f64; 4],
+    k_nl: [f64; 4],
+    c_lin: [f64; 4],
+    c_nl: [f64; 4],
+    c_asym: [f64; 4],
+    k_tire: [f64; 4],
+    inv_m_u: [f64; 4],
+    /// pitch lever lambda_j: -a front, +b rear (SPEC 1.1)
+    lambda: [f64; 4],
+    /// rho_j * s / 2
+    rho_half_s: [f64; 4],
+    inv_m_s: f64,
+    inv_i_phi: f64,
+    inv_i_theta: f64,
+    k_bar: f64,
+    inv_s: f64,
+}
+
+/// Forces and kinematics at one instant, for outputs and tests.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Forces {
+    /// suspension deflection u_j (positive = extension)
+    pub u: [f64; 4],
+    /// deflection rate u-dot_j
+    pub du: [f64; 4],
+    /// spring force F_s,j (Eq. 1)
+    pub f_spring: [f64; 4],
+    /// damper force F_c,j (Eq. 2)
+    pub f_damper: [f64; 4],
+    /// tire force F_t,j = k_tire v_j (Eq. 3)
+    pub f_tire: [f64; 4],
+    /// net suspension force P_j = F_s + F_c - F_act
+    pub p: [f64; 4],
+    /// bar moment M (Eq. 4/9)
+    pub m_bar: f64,
+    /// cos(theta), cos(phi): the lever factors of Eqs. 5
+    pub cos_theta: f64,
+    pub cos_phi: f64,
+}
+
+impl Car {
+    pub fn new(p: &CarParams) -> Car {
+        let fr = |front: f64, rear: f64| [front, front, rear, rear];
+        Car {
+            k_lin: fr(p.k_lin_front, p.k_lin_rear),
+            k_nl: fr(p.k_nl_front, p.k_nl_rear),
+            c_lin: fr(p.c_lin_front, p.c_lin_rear),
+            c_nl: fr(p.c_nl_front, p.c_nl_rear),
+            c_asym: fr(p.c_asym_front, p.c_asym_rear),
+            k_tire: fr(p.k_tire_front, p.k_tire_rear),
+            inv_m_u: fr(1.0 / p.m_u_front, 1.0 / p.m_u_rear),
+            lambda: fr(-p.a, p.b),
+            rho_half_s: RHO.map(|r| r * 0.5 * p.s),
+            inv_m_s: 1.0 / p.m_s,
+            inv_i_phi: 1.0 / p.i_phi,
+            inv_i_theta: 1.0 / p.i_theta,
+            k_bar: p.k_bar(),
+            inv_s: 1.0 / p.s,
+        }
+    }
+
+    /// Suspension deflection rates u-dot_j (SPEC 1.1): the damper reversals are their roots.
+    #[inline]
+    pub fn deflection_rates(&self, x: &[f64], du: &mut [f64; 4]) {
+        let c_th = x[THETA].cos();
+        let c_ph = x[PHI].cos();
+        for (j, d) in du.iter_mut().enumerate() {
+            *d = x[Z_S + VEL] + self.lambda[j] * c_th * x[THETA + VEL]
+                + self.rho_half_s[j] * c_ph * x[PHI + VEL]
+                - x[Z_U + j + VEL];
+        }
+    }
+
+    /// Corner kinematics and force laws (SPEC 1.1-1.2, paper Eqs. 1-4, 9).
+    #[inline]
+    pub fn forces(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> Forces {
+        let (s_th, c_th) = x[THETA].sin_cos();
+        let (s_ph, c_ph) = x[PHI].sin_cos();
+        let mut f = Forces::default();
+        for j in 0..4 {
+            let z_u = x[Z_U + j];
+            let u = x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - z_u;
+            let du = x[Z_S + VEL]
+                + self.lambda[j] * c_th * x[THETA + VEL]
+                + self.rho_half_s[j] * c_ph * x[PHI + VEL]
+                - x[Z_U + j + VEL];
+            let fs = u * (self.k_lin[j] + self.k_nl[j] * u * u);
+            let abs_du = du.abs();
+            let fc = self.c_lin[j] * du - self.c_asym[j] * abs_du
+                + self.c_nl[j] * abs_du.sqrt().copysign(du);
+            f.u[j] = u;
+            f.du[j] = du;
+            f.f_spring[j] = fs;
+            f.f_damper[j] = fc;
+            f.f_tire[j] = self.k_tire[j] * (z_u - road[j]);
+            f.p[j] = fs + fc - f_act[j];
+        }
+        f.cos_theta = c_th;
+        f.cos_phi = c_ph;
+        f.m_bar = -self.k_bar * (x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s);
+        f
+    }
+
+    /// Equations of motion (SPEC 1.3, paper Eqs. 5-7 with the pitch typo fixed):
+    /// writes dx = (velocities, accelerations).
+    #[inline]
+    pub fn rhs(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4], dx: &mut [f64]) {
+        let f = self.forces(x, road, f_act);
+        let (c_th, c_ph) = (f.cos_theta, f.cos_phi);
+        let (mut sum_p, mut sum_roll, mut sum_pitch) = (0.0, 0.0, 0.0);
+        for j in 0..4 {
+            sum_p += f.p[j];
+            sum_roll += self.rho_half_s[j] * f.p[j];
+            sum_pitch += self.lambda[j] * f.p[j];
+        }
+        dx[..VEL].copy_from_slice(&x[VEL..NX]);
+        dx[Z_S + VEL] = -sum_p * self.inv_m_s;
+        dx[PHI + VEL] = (-c_ph * sum_roll + f.m_bar) * self.inv_i_phi;
+        dx[THETA + VEL] = -c_th * sum_pitch * self.inv_i_theta;
+        // bar reaction on the front wheels: B_fl = -M/s, B_fr = +M/s
+        let b_bar = f.m_bar * self.inv_s;
+        let bar = [-b_bar, b_bar, 0.0, 0.0];
+        for j in 0..4 {
+            dx[Z_U + j + VEL] = (f.p[j] - f.f_tire[j] + bar[j]) * self.inv_m_u[j];
+        }
+    }
+
+    /// Mechanical energy: kinetic + springs + tires + bar. With zero road and
+    /// no actuators its rate is minus the damper power, so it never increases.
+    pub fn energy(&self, p: &CarParams, x: &[f64], road: &[f64; 4]) -> f64 {
+        let f = self.forces(x, road, &[0.0; 4]);
+        let m_u = [p.m_u_front, p.m_u_front, p.m_u_rear, p.m_u_rear];
+        let mut e = 0.5
+            * (p.m_s * x[Z_S + VEL].powi(2)
+                + p.i_phi * x[PHI + VEL].powi(2)
+                + p.i_theta * x[THETA + VEL].powi(2));
+        for j in 0..4 {
+            let (u, v) = (f.u[j], x[Z_U + j] - road[j]);
+            e += 0.5 * m_u[j] * x[Z_U + j + VEL].powi(2)
+                + 0.5 * self.k_lin[j] * u * u
+                + 0.25 * self.k_nl[j] * u.powi(4)
+                + 0.5 * self.k_tire[j] * v * v;
+        }
+        let twist = x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s;
+        e + 0.5 * self.k_bar * twist * twist
+    }
+}

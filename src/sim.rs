@@ -1,0 +1,598 @@
+//! A running simulation of the car: model + road + solver + permanent-regime
+//! statistics (SPEC 1.4-1.6). This is what the FMI layer drives, and what the
+//! native runner and the tests drive directly; it knows nothing of FMI.
+
+use crate::model::{Car, CarParams, Forces, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
+use crate::road::{EdgeTracker, Ramp, SquareWave};
+use crate::solver::{rk4_step, Counters, Dopri5, Rhs, SolverError};
+
+/// Solver state size: the 14 mechanical states and the quadrature of a_z_s^2.
+pub const NY: usize = NX + 1;
+const Q: usize = NX;
+
+/// Positions whose maxima are tracked (SPEC 1.6): z_s, phi, theta, z_u_fl..rr.
+pub const N_MAX: usize = 7;
+
+/// Road source (Integer parameter `road_mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RoadMode {
+    /// inputs road_in_* held (or ramped) over a communication step
+    External = 0,
+    /// square wave of paper Eq. 10
+    SquareWave = 1,
+}
+
+/// Integration method (Integer parameter `solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// adaptive Dormand-Prince 5(4), error controlled by the tolerance
+    Dopri5 = 0,
+    /// classical RK4 with the fixed step `rk4_step`
+    Rk4 = 1,
+}
+
+/// Everything fixed before a run starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    pub car: CarParams,
+    /// 1 = square wave, 0 = external (stored as given, checked by `validate`)
+    pub road_mode: i32,
+    pub wave: SquareWave,
+    pub stats_t_start: f64,
+    /// 0 = DOPRI5, 1 = RK4
+    pub solver: i32,
+    pub rk4_step: f64,
+    /// stop on every damper reversal (root of u-dot_j) instead of stepping over it
+    pub damper_events: bool,
+    /// initial positions and velocities, in state order
+    pub x0: [f64; NX],
+    /// relative and absolute tolerance (fmi2SetupExperiment)
+    pub tolerance: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            car: CarParams::default(),
+            road_mode: 1,
+            wave: SquareWave::default(),
+            stats_t_start: 10.0,
+            solver: 0,
+            rk4_step: 1e-3,
+            damper_events: true,
+            x0: [0.0; NX],
+            tolerance: 1e-6,
+        }
+    }
+}
+
+impl Config {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use crate::model::check;
+        self.car.validate()?;
+        let mode = self.road_mode as f64;
+        check("road_mode", mode, matches!(self.road_mode, 0 | 1), "must be 0 (external) or 1 (square wave)")?;
+        if self.road_mode == 1 {
+            self.wave.validate()?;
+        }
+        check("stats_t_start", self.stats_t_start, self.stats_t_start >= 0.0, "must be finite and >= 0")?;
+        check("solver", self.solver as f64, matches!(self.solver, 0 | 1), "must be 0 (DOPRI5) or 1 (RK4)")?;
+        check("rk4_step", self.rk4_step, self.rk4_step > 0.0 && self.rk4_step <= 1.0, "must be in (0, 1] s")?;
+        for (i, v) in self.x0.iter().enumerate() {
+            check(crate::vars::initial_state_name(i), *v, true, "must be finite")?;
+        }
+        for (name, v) in [("phi_0", self.x0[PHI]), ("theta_0", self.x0[THETA])] {
+            check(name, v, v.abs() < 1.5, "must be in (-1.5, 1.5) rad")?;
+        }
+        check("tolerance", self.tolerance, self.tolerance > 0.0 && self.tolerance < 1.0, "must be in (0, 1)")?;
+        Ok(())
+    }
+
+    fn road_mode(&self) -> RoadMode {
+        if self.road_mode == 0 {
+            RoadMode::External
+        } else {
+            RoadMode::SquareWave
+        }
+    }
+
+    fn method(&self) -> Method {
+        if self.solver == 1 {
+            Method::Rk4
+        } else {
+            Method::Dopri5
+        }
+    }
+}
+
+/// External inputs: road heights and actuator forces, each a value and a
+/// slope from the time it was given.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    pub road: [Ramp; 4],
+    pub f_act: [Ramp; 4],
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    Param(ParamError),
+    Solver(SolverError),
+    /// more steps in one advance than any sane run needs
+    TooManySteps { t: f64, steps: u64 },
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::Param(e) => e.fmt(f),
+            SimError::Solver(e) => e.fmt(f),
+            SimError::TooManySteps { t, steps } => {
+                write!(f, "gave up at t = {t:?} s after {steps} solver steps in one call")
+            }
+        }
+    }
+}
+
+impl From<ParamError> for SimError {
+    fn from(e: ParamError) -> Self {
+        SimError::Param(e)
+    }
+}
+impl From<SolverError> for SimError {
+    fn from(e: SolverError) -> Self {
+        SimError::Solver(e)
+    }
+}
+
+/// Steps one `advance` may take before it gives up.
+const MAX_STEPS_PER_ADVANCE: u64 = 20_000_000;
+
+/// The right-hand side seen by the solver over one smooth stretch: road and
+/// actuator inputs fixed or ramped, statistics window open or not.
+struct Plant<'a> {
+    car: &'a Car,
+    road: [Ramp; 4],
+    f_act: [Ramp; 4],
+    quadrature: bool,
+}
+
+impl Rhs<NY> for Plant<'_> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+        let road = self.road.map(|r| r.at(t));
+        let f_act = self.f_act.map(|r| r.at(t));
+        self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
+        let a = dy[Z_S + VEL];
+        dy[Q] = if self.quadrature { a * a } else { 0.0 };
+    }
+}
+
+/// Permanent-regime statistics (SPEC 1.6).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    pub open: bool,
+    /// max |x| for z_s, phi, theta, z_u_fl..rr
+    pub max: [f64; N_MAX],
+    /// sqrt((1/T) int a_z_s^2 dt)
+    pub a_z_s_rms: f64,
+}
+
+/// State index of each tracked maximum.
+const MAX_INDEX: [usize; N_MAX] = [Z_S, PHI, THETA, Z_U, Z_U + 1, Z_U + 2, Z_U + 3];
+
+/// A simulation run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sim {
+    pub cfg: Config,
+    pub inputs: Inputs,
+    car: Car,
+    ode: Dopri5<NY>,
+    edges: Option<EdgeTracker>,
+    stats: Stats,
+    /// sign of u-dot_j on the current smooth stretch (damper events)
+    du_sign: [bool; 4],
+    /// corners sitting on a reversal: no sign test until the next step ends
+    du_skip: [bool; 4],
+    rk4_nfev: u64,
+    rk4_steps: u64,
+    started: bool,
+}
+
+impl Sim {
+    pub fn new(cfg: Config) -> Sim {
+        let car = Car::new(&cfg.car);
+        Sim {
+            car,
+            ode: Dopri5::new(cfg.tolerance, [cfg.tolerance; NY], [1.0; NY]),
+            edges: None,
+            stats: Stats::default(),
+            du_sign: [true; 4],
+            du_skip: [false; 4],
+            rk4_nfev: 0,
+            rk4_steps: 0,
+            started: false,
+            inputs: Inputs::default(),
+            cfg,
+        }
+    }
+
+    /// Validates the configuration and puts the run at (t0, x0).
+    pub fn start(&mut self, t0: f64) -> Result<(), ParamError> {
+        self.cfg.validate()?;
+        crate::model::check("start time", t0, true, "must be finite")?;
+        self.car = Car::new(&self.cfg.car);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        let mut weight = [1.0; NY];
+        weight[Q] = 0.0;
+        self.ode = Dopri5::new(tol, [tol; NY], weight);
+        let mut y = [0.0; NY];
+        y[..NX].copy_from_slice(&self.cfg.x0);
+        self.ode.reset(t0, y);
+        self.edges = match self.cfg.road_mode() {
+            RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
+            RoadMode::External => None,
+        };
+        self.stats = Stats::default();
+        self.rk4_nfev = 0;
+        self.rk4_steps = 0;
+        self.started = true;
+        if t0 >= self.cfg.stats_t_start {
+            self.open_window();
+        }
+        self.du_sign = self.du_signs();
+        self.du_skip = [false; 4];
+        Ok(())
+    }
+
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    pub fn t(&self) -> f64 {
+        self.ode.t
+    }
+
+    /// Mechanical state (positions, then velocities).
+    pub fn x(&self) -> &[f64] {
+        &self.ode.y[..NX]
+    }
+
+    pub fn stats(&self) -> Stats {
+        let mut s = self.stats;
+        let span = self.ode.t - self.cfg.stats_t_start;
+        s.a_z_s_rms = if s.open && span > 0.0 {
+            (self.ode.y[Q] / span).max(0.0).sqrt()
+        } else {
+            0.0
+        };
+        s
+    }
+
+    pub fn counters(&self) -> Counters {
+        let mut c = self.ode.counters;
+        c.nfev += self.rk4_nfev;
+        c.accepted += self.rk4_steps;
+        c
+    }
+
+    /// New inputs from the master at the current time; the solver keeps its
+    /// step size, and its FSAL stage too if nothing changed.
+    pub fn set_inputs(&mut self, inputs: Inputs) {
+        if inputs != self.inputs {
+            self.ode.invalidate_rhs();
+        }
+        self.inputs = inputs;
+    }
+
+    /// Road heights now (after the jump, at an edge).
+    pub fn road_now(&self) -> [f64; 4] {
+        match &self.edges {
+            Some(e) => e.heights(&self.cfg.wave),
+            None => self.inputs.road.map(|r| r.at(self.ode.t)),
+        }
+    }
+
+    fn f_act_now(&self) -> [f64; 4] {
+        self.inputs.f_act.map(|r| r.at(self.ode.t))
+    }
+
+    /// Forces and accelerations at the current state (for outputs).
+    pub fn forces(&self) -> (Forces, [f64; NX]) {
+        let (road, f_act) = (self.road_now(), self.f_act_now());
+        let mut dx = [0.0; NX];
+        self.car.rhs(self.x(), &road, &f_act, &mut dx);
+        (self.car.forces(self.x(), &road, &f_act), dx)
+    }
+
+    /// The right-hand side for the current smooth stretch. Takes the fields
+    /// it reads so that the solver can be borrowed mutably beside it.
+    fn plant<'a>(
+        car: &'a Car,
+        edges: &Option<EdgeTracker>,
+        wave: &SquareWave,
+        inputs: &Inputs,
+        quadrature: bool,
+    ) -> Plant<'a> {
+        let road = match edges {
+            Some(e) => e.heights(wave).map(Ramp::constant),
+            None => inputs.road,
+        };
+        Plant {
+            car,
+            road,
+            f_act: inputs.f_act,
+            quadrature,
+        }
+    }
+
+    /// One solver step towards `limit` with the current right-hand side.
+    fn solver_step(&mut self, limit: f64) -> Result<f64, SolverError> {
+        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        self.ode.step(&plant, limit)
+    }
+
+    fn du_signs(&self) -> [bool; 4] {
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(self.x(), &mut du);
+        du.map(|v| v >= 0.0)
+    }
+
+    fn open_window(&mut self) {
+        self.stats.open = true;
+        for (m, &i) in self.stats.max.iter_mut().zip(&MAX_INDEX) {
+            *m = self.ode.y[i].abs();
+        }
+        self.ode.y[Q] = 0.0;
+        self.ode.invalidate_rhs();
+    }
+
+    /// The next time the right-hand side changes on its own: a road edge or
+    /// the opening of the statistics window.
+    fn next_break(&self) -> f64 {
+        let mut t = f64::INFINITY;
+        if let Some(e) = &self.edges {
+            t = t.min(e.next_edge());
+        }
+        if !self.stats.open {
+            t = t.min(self.cfg.stats_t_start);
+        }
+        t
+    }
+
+    /// Integrates to exactly `t_end`.
+    pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
+        let mut steps = 0u64;
+        while self.ode.t < t_end {
+            steps += 1;
+            if steps > MAX_STEPS_PER_ADVANCE {
+                return Err(SimError::TooManySteps { t: self.ode.t, steps });
+            }
+            let brk = self.next_break();
+            let limit = t_end.min(brk);
+            match self.cfg.method() {
+                Method::Dopri5 => self.dopri_step(limit)?,
+                Method::Rk4 => self.rk4_step(limit)?,
+            }
+            if self.ode.t >= brk {
+                self.cross_break(brk);
+            }
+        }
+        Ok(())
+    }
+
+    fn cross_break(&mut self, brk: f64) {
+        self.ode.t = brk;
+        if let Some(e) = &mut self.edges {
+            if e.next_edge() <= brk {
+                e.cross(&self.cfg.wave);
+                self.ode.invalidate_rhs();
+            }
+        }
+        if !self.stats.open && brk >= self.cfg.stats_t_start {
+            self.open_window();
+        }
+    }
+
+    fn dopri_step(&mut self, limit: f64) -> Result<(), SimError> {
+        let t0 = self.ode.t;
+        let h_proposal = self.ode.h;
+        self.solver_step(limit)?;
+        let mut fresh = [false; 4];
+        if self.cfg.damper_events {
+            if let Some((t_root, corners)) = self.first_reversal() {
+                // redo the step so that it ends on the reversal
+                self.ode.undo_last_step();
+                self.ode.h = t_root - t0;
+                self.solver_step(t_root)?;
+                if self.ode.t == t_root {
+                    fresh = corners;
+                    self.ode.h = self.ode.h.max(h_proposal);
+                }
+            }
+            self.update_du_signs(fresh);
+        }
+        self.check_finite()?;
+        if self.stats.open {
+            self.update_max_dense();
+        }
+        Ok(())
+    }
+
+    /// Earliest root of u-dot_j inside the last step, if any corner changed
+    /// sign, with the corners that reverse there.
+    fn first_reversal(&self) -> Option<(f64, [bool; 4])> {
+        let car = &self.car;
+        let (t_old, h) = self.ode.last_step();
+        let mut du = [0.0; 4];
+        car.deflection_rates(self.x(), &mut du);
+        let mut roots = [f64::INFINITY; 4];
+        for j in 0..4 {
+            if !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
+                let g = |t: f64| {
+                    let y = self.ode.dense(t);
+                    let mut d = [0.0; 4];
+                    car.deflection_rates(&y[..NX], &mut d);
+                    d[j]
+                };
+                let root = find_root(&g, t_old, t_old + h, !self.du_sign[j]);
+                // a root at the very end of the step is already where it should be
+                if root < t_old + h * (1.0 - 1e-9) && root > t_old {
+                    roots[j] = root;
+                }
+            }
+        }
+        let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
+        if first.is_finite() {
+            let near = first + 1e-9 * h;
+            Some((first, roots.map(|r| r <= near)))
+        } else {
+            None
+        }
+    }
+
+    /// Signs of u-dot_j at the end of the step. A corner that has just
+    /// reversed (`fresh`) sits on its root, so its sign is not read there but
+    /// after the next step.
+    fn update_du_signs(&mut self, fresh: [bool; 4]) {
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(self.x(), &mut du);
+        for j in 0..4 {
+            self.du_skip[j] = fresh[j];
+            if !fresh[j] {
+                self.du_sign[j] = du[j] >= 0.0;
+            }
+        }
+    }
+
+    fn rk4_step(&mut self, limit: f64) -> Result<(), SimError> {
+        let span = limit - self.ode.t;
+        let mut h = self.cfg.rk4_step;
+        let lands = h >= span * (1.0 - 1e-9);
+        if lands {
+            h = span;
+        }
+        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        let (t0, y0) = (self.ode.t, self.ode.y);
+        let y1 = rk4_step(&plant, t0, &y0, h, &mut self.rk4_nfev);
+        self.rk4_steps += 1;
+        let t1 = if lands { limit } else { t0 + h };
+        self.ode.reset(t1, y1);
+        self.check_finite()?;
+        if self.stats.open {
+            self.update_max_hermite(&y0, h);
+        }
+        Ok(())
+    }
+
+    fn check_finite(&self) -> Result<(), SimError> {
+        if self.ode.y.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(SolverError::NonFinite { t: self.ode.t }.into())
+        }
+    }
+
+    /// Maxima over the last DOPRI5 step: the end value, and any interior
+    /// extremum where the velocity of the dense output changes sign.
+    fn update_max_dense(&mut self) {
+        let (t0, h) = self.ode.last_step();
+        for (k, &i) in MAX_INDEX.iter().enumerate() {
+            let mut m = self.stats.max[k].max(self.ode.y[i].abs());
+            let v0 = self.ode.dense_component(i + VEL, t0);
+            let v1 = self.ode.y[i + VEL];
+            if (v0 > 0.0) != (v1 > 0.0) && h > 0.0 {
+                let g = |t: f64| self.ode.dense_component(i + VEL, t);
+                let root = find_root(&g, t0, t0 + h, v1 > 0.0);
+                m = m.max(self.ode.dense_component(i, root).abs());
+            }
+            self.stats.max[k] = m;
+        }
+    }
+
+    /// Maxima over the last RK4 step from the cubic Hermite interpolant of
+    /// position and velocity.
+    fn update_max_hermite(&mut self, y0: &[f64; NY], h: f64) {
+        let y1 = self.ode.y;
+        for (k, &i) in MAX_INDEX.iter().enumerate() {
+            let (p0, p1, v0, v1) = (y0[i], y1[i], y0[i + VEL] * h, y1[i + VEL] * h);
+            let mut m = self.stats.max[k].max(p1.abs());
+            // p(s) = h00 p0 + h10 v0 + h01 p1 + h11 v1; p'(s) = A s^2 + B s + C
+            let a = 6.0 * p0 + 3.0 * v0 - 6.0 * p1 + 3.0 * v1;
+            let b = -6.0 * p0 - 4.0 * v0 + 6.0 * p1 - 2.0 * v1;
+            let c = v0;
+            let herm = |s: f64| {
+                let (s2, s3) = (s * s, s * s * s);
+                (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+                    + (s3 - 2.0 * s2 + s) * v0
+                    + (-2.0 * s3 + 3.0 * s2) * p1
+                    + (s3 - s2) * v1
+            };
+            for s in quadratic_roots(a, b, c) {
+                if s > 0.0 && s < 1.0 {
+                    m = m.max(herm(s).abs());
+                }
+            }
+            self.stats.max[k] = m;
+        }
+    }
+}
+
+/// Internal tolerance relative to the user's: what makes the global error of
+/// a 20 s run stay within 10 x tol (SPEC section 3).
+const TOL_SAFETY: f64 = 1.0;
+
+fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    if a.abs() < 1e-300 {
+        return if b.abs() > 1e-300 { vec![-c / b] } else { vec![] };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return vec![];
+    }
+    let q = -0.5 * (b + disc.sqrt().copysign(b));
+    let mut r = vec![q / a];
+    if q != 0.0 {
+        r.push(c / q);
+    }
+    r
+}
+
+/// Root of g on [a, b] where g changes sign, `rising` if g goes from
+/// negative to positive. Illinois regula falsi, to round-off in t.
+fn find_root(g: &impl Fn(f64) -> f64, a: f64, b: f64, rising: bool) -> f64 {
+    let sgn = if rising { 1.0 } else { -1.0 };
+    let (mut lo, mut hi) = (a, b);
+    let (mut g_lo, mut g_hi) = (sgn * g(lo), sgn * g(hi));
+    if g_lo >= 0.0 {
+        return lo;
+    }
+    if g_hi <= 0.0 {
+        return hi;
+    }
+    let mut side = 0i32;
+    for _ in 0..100 {
+        let mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+        let mid = if mid > lo && mid < hi { mid } else { 0.5 * (lo + hi) };
+        let g_mid = sgn * g(mid);
+        if g_mid < 0.0 {
+            lo = mid;
+            g_lo = g_mid;
+            if side == -1 {
+                g_hi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = mid;
+            g_hi = g_mid;
+            if side == 1 {
+                g_lo *= 0.5;
+            }
+            side = 1;
+        }
+        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(1.0) {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}

@@ -1,0 +1,328 @@
+//! Dormand-Prince 5(4) with FSAL, PI step-size control and the 4th-order
+//! continuous extension (Hairer, Norsett, Wanner, "Solving ODEs I", II.4-5).
+//!
+//! The integrator only ever takes one step at a time and never passes the
+//! limit its caller gives, so the caller can stop on road edges, damper
+//! reversals and communication points; the step-size proposal and the FSAL
+//! stage survive between calls.
+
+use super::{Counters, Rhs, SolverError};
+
+// Butcher tableau of DOPRI5.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// Error coefficients: 5th- minus 4th-order weights.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (Hairer's CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+// Step-size controller (Hairer's defaults, PI with beta = 0.04).
+const SAFE: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+
+/// Smallest step relative to |t| before the solver gives up.
+const H_MIN_REL: f64 = 1e-14;
+
+/// Adaptive DOPRI5 state for an `N`-dimensional system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dopri5<const N: usize> {
+    pub t: f64,
+    pub y: [f64; N],
+    /// f(t, y), valid when `fsal` is true
+    f: [f64; N],
+    fsal: bool,
+    /// step-size proposal for the next step
+    pub h: f64,
+    facold: f64,
+    rtol: f64,
+    /// absolute tolerance per component; a component with `err_weight` 0 is
+    /// integrated but left out of the error control (quadratures)
+    atol: [f64; N],
+    err_weight: [f64; N],
+    /// dense output of the last accepted step: t_old, h_old, coefficients
+    t_old: f64,
+    h_old: f64,
+    cont: [[f64; N]; 5],
+    f_old: [f64; N],
+    pub counters: Counters,
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// `rtol` relative tolerance, `atol` per component, `err_weight` 1 to
+    /// control a component's error, 0 to leave it out.
+    pub fn new(rtol: f64, atol: [f64; N], err_weight: [f64; N]) -> Self {
+        Dopri5 {
+            t: 0.0,
+            y: [0.0; N],
+            f: [0.0; N],
+            fsal: false,
+            h: 0.0,
+            facold: 1e-4,
+            rtol,
+            atol,
+            err_weight,
+            t_old: 0.0,
+            h_old: 0.0,
+            cont: [[0.0; N]; 5],
+            f_old: [0.0; N],
+            counters: Counters::default(),
+        }
+    }
+
+    /// Restart at (t, y); keeps the step-size proposal unless it is zero.
+    pub fn reset(&mut self, t: f64, y: [f64; N]) {
+        self.t = t;
+        self.y = y;
+        self.fsal = false;
+        self.t_old = t;
+        self.h_old = 0.0;
+        self.cont = [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]];
+    }
+
+    /// The right-hand side has changed (a road edge, a new input): the FSAL
+    /// stage must be evaluated again.
+    pub fn invalidate_rhs(&mut self) {
+        self.fsal = false;
+    }
+
+    fn ensure_f(&mut self, sys: &impl Rhs<N>) {
+        if !self.fsal {
+            sys.rhs(self.t, &self.y, &mut self.f);
+            self.counters.nfev += 1;
+            self.fsal = true;
+        }
+    }
+
+    /// Initial step size (Hairer's HINIT).
+    fn initial_h(&mut self, sys: &impl Rhs<N>, h_max: f64) -> f64 {
+        let sc: [f64; N] = std::array::from_fn(|i| self.atol[i] + self.rtol * self.y[i].abs());
+        let mut dnf: f64 = 0.0;
+        let mut dny: f64 = 0.0;
+        for i in 0..N {
+            if self.err_weight[i] > 0.0 {
+                dnf = dnf.max((self.f[i] / sc[i]).abs());
+                dny = dny.max((self.y[i] / sc[i]).abs());
+            }
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            0.01 * dny / dnf
+        };
+        h = h.min(h_max);
+        let y1: [f64; N] = std::array::from_fn(|i| self.y[i] + h * self.f[i]);
+        let mut f1 = [0.0; N];
+        sys.rhs(self.t + h, &y1, &mut f1);
+        self.counters.nfev += 1;
+        let mut der2: f64 = 0.0;
+        for i in 0..N {
+            if self.err_weight[i] > 0.0 {
+                der2 = der2.max(((f1[i] - self.f[i]) / sc[i]).abs());
+            }
+        }
+        der2 /= h;
+        let der12 = der2.max(dnf);
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        (100.0 * h).min(h1).min(h_max)
+    }
+
+    /// Takes one accepted step towards `t_limit`, landing on it exactly when
+    /// it is within reach. Returns the size of the step taken.
+    pub fn step(&mut self, sys: &impl Rhs<N>, t_limit: f64) -> Result<f64, SolverError> {
+        let span = t_limit - self.t;
+        if span <= 0.0 {
+            return Ok(0.0);
+        }
+        self.ensure_f(sys);
+        if self.h <= 0.0 || !self.h.is_finite() {
+            self.h = self.initial_h(sys, span);
+        }
+        let h_proposal = self.h;
+        let h_min = H_MIN_REL * self.t.abs().max(1.0);
+        loop {
+            // land on the limit when the step would reach it or leave a sliver
+            let mut h = self.h;
+            let lands = h >= span * 0.99;
+            if lands {
+                h = span;
+            }
+            if h < h_min {
+                return Err(SolverError::StepSizeUnderflow { t: self.t, h });
+            }
+            let (y_new, f_new, err, k) = self.attempt(sys, h);
+            if err <= 1.0 {
+                self.facold = err.max(1e-4);
+                let fac11 = err.powf(EXPO1);
+                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let h_next = h / fac;
+                self.store_dense(h, &y_new, &k);
+                self.t = if lands { t_limit } else { self.t + h };
+                self.y = y_new;
+                self.f = f_new;
+                self.counters.accepted += 1;
+                // a step cut short by the limit says little about the next one
+                self.h = if lands { h_next.max(h_proposal) } else { h_next };
+                return Ok(h);
+            }
+            if !err.is_finite() {
+                self.counters.rejected += 1;
+                self.h = h * FAC_MIN;
+                if !self.h.is_finite() || self.h < h_min {
+                    return Err(SolverError::NonFinite { t: self.t });
+                }
+                continue;
+            }
+            self.counters.rejected += 1;
+            let fac11 = err.powf(EXPO1);
+            self.h = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+        }
+    }
+
+    /// One trial step of size h: new state, its derivative, scaled error, stages.
+    #[allow(clippy::type_complexity)]
+    fn attempt(&mut self, sys: &impl Rhs<N>, h: f64) -> ([f64; N], [f64; N], f64, [[f64; N]; 7]) {
+        let t = self.t;
+        let y = &self.y;
+        let k1 = self.f;
+        let mut k2 = [0.0; N];
+        let mut k3 = [0.0; N];
+        let mut k4 = [0.0; N];
+        let mut k5 = [0.0; N];
+        let mut k6 = [0.0; N];
+        let mut k7 = [0.0; N];
+        let mut yt = [0.0; N];
+        for i in 0..N {
+            yt[i] = y[i] + h * A21 * k1[i];
+        }
+        sys.rhs(t + C2 * h, &yt, &mut k2);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.rhs(t + C3 * h, &yt, &mut k3);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.rhs(t + C4 * h, &yt, &mut k4);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.rhs(t + C5 * h, &yt, &mut k5);
+        for i in 0..N {
+            yt[i] = y[i]
+                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.rhs(t + h, &yt, &mut k6);
+        let mut y_new = [0.0; N];
+        for i in 0..N {
+            y_new[i] = y[i]
+                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        sys.rhs(t + h, &y_new, &mut k7);
+        self.counters.nfev += 6;
+        let mut err: f64 = 0.0;
+        for i in 0..N {
+            if self.err_weight[i] > 0.0 {
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
+                        + E7 * k7[i]);
+                let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
+                err = err.max((e / sc).abs());
+            }
+        }
+        if y_new.iter().any(|v| !v.is_finite()) {
+            err = f64::INFINITY;
+        }
+        (y_new, k7, err, [k1, k2, k3, k4, k5, k6, k7])
+    }
+
+    fn store_dense(&mut self, h: f64, y_new: &[f64; N], k: &[[f64; N]; 7]) {
+        let [k1, _, k3, k4, k5, k6, k7] = k;
+        for i in 0..N {
+            let ydiff = y_new[i] - self.y[i];
+            let bspl = h * k1[i] - ydiff;
+            self.cont[0][i] = self.y[i];
+            self.cont[1][i] = ydiff;
+            self.cont[2][i] = bspl;
+            self.cont[3][i] = ydiff - h * k7[i] - bspl;
+            self.cont[4][i] = h
+                * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
+                    + D7 * k7[i]);
+        }
+        self.f_old = *k1;
+        self.t_old = self.t;
+        self.h_old = h;
+    }
+
+    /// Start time and size of the last accepted step.
+    pub fn last_step(&self) -> (f64, f64) {
+        (self.t_old, self.h_old)
+    }
+
+    /// Component `i` of the dense output at time `t` within the last step.
+    #[inline]
+    pub fn dense_component(&self, i: usize, t: f64) -> f64 {
+        let th = if self.h_old > 0.0 {
+            (t - self.t_old) / self.h_old
+        } else {
+            0.0
+        };
+        let th1 = 1.0 - th;
+        let c = &self.cont;
+        c[0][i] + th * (c[1][i] + th1 * (c[2][i] + th * (c[3][i] + th1 * c[4][i])))
+    }
+
+    /// The whole dense-output state at time `t` within the last step.
+    pub fn dense(&self, t: f64) -> [f64; N] {
+        std::array::from_fn(|i| self.dense_component(i, t))
+    }
+
+    /// Rolls the last accepted step back to its start (to redo it shorter,
+    /// e.g. to stop on an event found inside it).
+    pub fn undo_last_step(&mut self) {
+        self.t = self.t_old;
+        self.y = self.cont[0];
+        self.f = self.f_old;
+        self.fsal = true;
+        self.counters.accepted -= 1;
+        self.counters.rejected += 1;
+    }
+}

@@ -1,0 +1,43 @@
+//! Numerical integration, independent of the car and of FMI: an adaptive
+//! Dormand-Prince 5(4) method with dense output, and classical fixed-step RK4.
+
+mod dopri5;
+mod rk4;
+
+pub use dopri5::Dopri5;
+pub use rk4::rk4_step;
+
+/// A right-hand side y' = f(t, y).
+pub trait Rhs<const N: usize> {
+    fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+}
+
+/// Work done by a solver: right-hand-side evaluations, accepted and rejected steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Counters {
+    pub nfev: u64,
+    pub accepted: u64,
+    pub rejected: u64,
+}
+
+/// Why a solver could not go on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolverError {
+    /// the step size fell below round-off of t
+    StepSizeUnderflow { t: f64, h: f64 },
+    /// the solution became NaN or infinite
+    NonFinite { t: f64 },
+}
+
+impl std::fmt::Display for SolverError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolverError::StepSizeUnderflow { t, h } => {
+                write!(f, "step size underflow at t = {t:?} s (h = {h:e} s)")
+            }
+            SolverError::NonFinite { t } => {
+                write!(f, "the solution is no longer finite at t = {t:?} s")
+            }
+        }
+    }
+}

@@ -1,0 +1,473 @@
+//! The one table of FullCar's variables. Its order gives each variable its
+//! value reference (the index); it generates modelDescription.xml
+//! ([`model_description`]) and drives fmi2Get*/fmi2Set* in the FMI layer.
+//! Parameter start values are read from [`Config::default`], so no value
+//! reference and no default is written twice.
+
+use crate::model::{FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
+use crate::sim::{Config, Sim, Stats, N_MAX};
+use crate::solver::Counters;
+use model_description::{
+    BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Initial, LogCategory,
+    Unit, VarType, Variability, Variable,
+};
+use std::sync::LazyLock;
+
+/// State names in state order (positions then velocities).
+pub const STATE_NAMES: [&str; NX] = [
+    "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr", "dz_s", "dphi", "dtheta",
+    "dz_u_fl", "dz_u_fr", "dz_u_rl", "dz_u_rr",
+];
+
+const INITIAL_NAMES: [&str; NX] = [
+    "z_s_0", "phi_0", "theta_0", "z_u_fl_0", "z_u_fr_0", "z_u_rl_0", "z_u_rr_0", "dz_s_0",
+    "dphi_0", "dtheta_0", "dz_u_fl_0", "dz_u_fr_0", "dz_u_rl_0", "dz_u_rr_0",
+];
+
+/// Name of the parameter holding the initial value of state `i`.
+pub fn initial_state_name(i: usize) -> &'static str {
+    INITIAL_NAMES[i]
+}
+
+/// What the outputs read: computed once after each change, not per get.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Snapshot {
+    pub t: f64,
+    pub x: [f64; NX],
+    /// a_z_s, a_phi, a_theta
+    pub acc: [f64; 3],
+    pub road: [f64; 4],
+    pub defl: [f64; 4],
+    pub f_tire: [f64; 4],
+    pub m_bar: f64,
+    /// time derivative of the state (for fmi2GetRealOutputDerivatives)
+    pub dx: [f64; NX],
+    pub stats: Stats,
+    pub counters: Counters,
+}
+
+impl Snapshot {
+    pub fn of(sim: &Sim) -> Snapshot {
+        let (f, dx) = sim.forces();
+        let mut x = [0.0; NX];
+        x.copy_from_slice(sim.x());
+        Snapshot {
+            t: sim.t(),
+            x,
+            acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
+            road: sim.road_now(),
+            defl: f.u,
+            f_tire: f.f_tire,
+            m_bar: f.m_bar,
+            dx,
+            stats: sim.stats(),
+            counters: sim.counters(),
+        }
+    }
+}
+
+/// How the FMI layer reaches a variable.
+#[derive(Clone, Copy)]
+pub enum Access {
+    /// the independent variable
+    Time,
+    /// a parameter in the configuration; Integer and Boolean values pass as f64
+    Param {
+        get: fn(&Config) -> f64,
+        set: fn(&mut Config, f64),
+    },
+    /// a value computed from the configuration
+    Calculated(fn(&Config) -> f64),
+    /// input k: 0..3 road_in_fl..rr, 4..7 f_act_fl..rr
+    Input(usize),
+    /// an output read from the snapshot
+    Output(fn(&Snapshot) -> f64),
+}
+
+/// One row of the table.
+#[derive(Clone, Copy)]
+pub struct Var {
+    pub name: &'static str,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: &'static str,
+    pub display_unit: &'static str,
+    pub description: &'static str,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub access: Access,
+}
+
+macro_rules! param {
+    ($name:literal, $unit:literal, $min:expr, $max:expr, $desc:literal, $($field:tt)+) => {
+        Var {
+            name: $name,
+            ty: VarType::Real,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            unit: $unit,
+            display_unit: "",
+            description: $desc,
+            min: $min,
+            max: $max,
+            access: Access::Param {
+                get: |c: &Config| c.$($field)+,
+                set: |c: &mut Config, v: f64| c.$($field)+ = v,
+            },
+        }
+    };
+}
+
+macro_rules! output {
+    ($name:literal, $unit:literal, $desc:literal, |$o:ident| $e:expr) => {
+        Var {
+            name: $name,
+            ty: VarType::Real,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            unit: $unit,
+            display_unit: "",
+            description: $desc,
+            min: None,
+            max: None,
+            access: Access::Output(|$o: &Snapshot| $e),
+        }
+    };
+}
+
+macro_rules! input {
+    ($name:literal, $unit:literal, $k:expr, $desc:literal) => {
+        Var {
+            name: $name,
+            ty: VarType::Real,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            unit: $unit,
+            display_unit: "",
+            description: $desc,
+            min: None,
+            max: None,
+            access: Access::Input($k),
+        }
+    };
+}
+
+const POS: Option<f64> = Some(0.0);
+
+/// Shows an angle in degrees in tools that honour displayUnit.
+fn in_deg(mut v: Var) -> Var {
+    v.display_unit = if v.unit == "rad/s" { "deg/s" } else { "deg" };
+    v
+}
+
+fn integer(mut v: Var) -> Var {
+    v.ty = VarType::Integer;
+    v
+}
+
+fn boolean(mut v: Var) -> Var {
+    v.ty = VarType::Boolean;
+    v
+}
+
+fn counter(mut v: Var) -> Var {
+    v.ty = VarType::Integer;
+    v.variability = Variability::Discrete;
+    v
+}
+
+/// The table. Its order is the value-reference order.
+pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
+    let mut v = vec![Var {
+        name: "time",
+        ty: VarType::Real,
+        causality: Causality::Independent,
+        variability: Variability::Continuous,
+        unit: "s",
+        display_unit: "",
+        description: "Simulation time",
+        min: None,
+        max: None,
+        access: Access::Time,
+    }];
+    v.extend([
+        param!("m_s", "kg", POS, None, "Sprung (body) mass m_s; must be > 0 (Table 1)", car.m_s),
+        param!("I_phi", "kg.m2", POS, None, "Roll moment of inertia I_phi; must be > 0 (Table 1)", car.i_phi),
+        param!("I_theta", "kg.m2", POS, None, "Pitch moment of inertia I_theta; must be > 0 (Table 1)", car.i_theta),
+        param!("m_u_front", "kg", POS, None, "Front unsprung (wheel) mass; must be > 0 (Table 1)", car.m_u_front),
+        param!("m_u_rear", "kg", POS, None, "Rear unsprung (wheel) mass; must be > 0 (Table 1)", car.m_u_rear),
+        param!("k_lin_front", "N/m", POS, None, "Front linear spring rate K^l, Eq. 1; >= 0", car.k_lin_front),
+        param!("k_lin_rear", "N/m", POS, None, "Rear linear spring rate K^l, Eq. 1; >= 0", car.k_lin_rear),
+        param!("k_nl_front", "N/m3", POS, None, "Front cubic spring rate K^nl, Eq. 1; >= 0", car.k_nl_front),
+        param!("k_nl_rear", "N/m3", POS, None, "Rear cubic spring rate K^nl, Eq. 1; >= 0", car.k_nl_rear),
+        param!("c_lin_front", "N.s/m", POS, None, "Front linear damping C^l, Eq. 2; > |c_asym_front|", car.c_lin_front),
+        param!("c_lin_rear", "N.s/m", POS, None, "Rear linear damping C^l, Eq. 2; > |c_asym_rear|", car.c_lin_rear),
+        param!("c_nl_front", "N.s0.5/m0.5", POS, None, "Front square-root damping C^nl, Eq. 2; >= 0", car.c_nl_front),
+        param!("c_nl_rear", "N.s0.5/m0.5", POS, None, "Rear square-root damping C^nl, Eq. 2; >= 0", car.c_nl_rear),
+        param!("c_asym_front", "N.s/m", None, None, "Front damper asymmetry C^y, Eq. 2; |c_asym_front| < c_lin_front", car.c_asym_front),
+        param!("c_asym_rear", "N.s/m", None, None, "Rear damper asymmetry C^y, Eq. 2; |c_asym_rear| < c_lin_rear", car.c_asym_rear),
+        param!("k_tire_front", "N/m", POS, None, "Front tire stiffness K^t, Eq. 3; >= 0", car.k_tire_front),
+        param!("k_tire_rear", "N/m", POS, None, "Rear tire stiffness K^t, Eq. 3; >= 0", car.k_tire_rear),
+        param!("a", "m", POS, None, "Distance from the centre of gravity to the front axle; > 0", car.a),
+        param!("b", "m", POS, None, "Distance from the centre of gravity to the rear axle; > 0", car.b),
+        param!("s", "m", POS, None, "Track width; > 0", car.s),
+        param!("k_bar_ref", "N.m/rad", POS, None, "Reference torsional rate K_f s^2 of the front bar, Eq. 8; >= 0", car.k_bar_ref),
+        param!("sigma", "1", POS, None, "Bar stiffness ratio sigma = K_t/(K_f s^2), Eq. 8 (1 = 100 %); >= 0", car.sigma),
+        Var {
+            name: "k_bar",
+            ty: VarType::Real,
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            unit: "N.m/rad",
+            display_unit: "",
+            description: "Torsional rate of the front bar k_bar = sigma * k_bar_ref, Eq. 9",
+            min: None,
+            max: None,
+            access: Access::Calculated(|c| c.car.k_bar()),
+        },
+        integer(Var {
+            access: Access::Param {
+                get: |c| c.road_mode as f64,
+                set: |c, v| c.road_mode = v as i32,
+            },
+            ..param!("road_mode", "", Some(0.0), Some(1.0), "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", car.m_s)
+        }),
+        param!("road_h", "m", None, None, "Square-wave amplitude H, Eq. 10", wave.h),
+        param!("road_f", "Hz", POS, None, "Square-wave frequency F, Eq. 10; > 0", wave.f),
+        param!("road_alpha", "deg", None, None, "Phase alpha of the right wheels, Eq. 10", wave.alpha_deg),
+        param!("road_beta", "deg", None, None, "Phase beta of the rear wheels, Eq. 10", wave.beta_deg),
+        param!("stats_t_start", "s", POS, None, "Start of the permanent-regime window of the statistics; >= 0", stats_t_start),
+        integer(Var {
+            access: Access::Param {
+                get: |c| c.solver as f64,
+                set: |c, v| c.solver = v as i32,
+            },
+            ..param!("solver", "", Some(0.0), Some(1.0), "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", car.m_s)
+        }),
+        param!("rk4_step", "s", POS, Some(1.0), "Step of the fixed-step RK4 integrator (solver = 1); in (0, 1]", rk4_step),
+        boolean(Var {
+            access: Access::Param {
+                get: |c| if c.damper_events { 1.0 } else { 0.0 },
+                set: |c, v| c.damper_events = v != 0.0,
+            },
+            ..param!("damper_events", "", None, None, "Stop the adaptive solver on every damper reversal (root of du_j/dt), where the square-root damper term is not smooth", car.m_s)
+        }),
+    ]);
+    let x0_desc = [
+        "Initial body heave", "Initial body roll", "Initial body pitch",
+        "Initial front-left wheel heave", "Initial front-right wheel heave",
+        "Initial rear-left wheel heave", "Initial rear-right wheel heave",
+        "Initial body heave velocity", "Initial body roll rate", "Initial body pitch rate",
+        "Initial front-left wheel velocity", "Initial front-right wheel velocity",
+        "Initial rear-left wheel velocity", "Initial rear-right wheel velocity",
+    ];
+    for i in 0..NX {
+        let unit = STATE_UNITS[i];
+        let mut p = param!("x0", "m", None, None, "", x0[0]);
+        p.name = INITIAL_NAMES[i];
+        p.unit = unit;
+        p.description = x0_desc[i];
+        p.access = X0_ACCESS[i];
+        if unit == "rad" {
+            p = in_deg(p);
+        }
+        v.push(p);
+    }
+    v.extend([
+        input!("road_in_fl", "m", 0, "External road height under the front-left wheel (road_mode = 0)"),
+        input!("road_in_fr", "m", 1, "External road height under the front-right wheel (road_mode = 0)"),
+        input!("road_in_rl", "m", 2, "External road height under the rear-left wheel (road_mode = 0)"),
+        input!("road_in_rr", "m", 3, "External road height under the rear-right wheel (road_mode = 0)"),
+        input!("f_act_fl", "N", 4, "Actuator force at the front-left corner, body up and wheel down"),
+        input!("f_act_fr", "N", 5, "Actuator force at the front-right corner, body up and wheel down"),
+        input!("f_act_rl", "N", 6, "Actuator force at the rear-left corner, body up and wheel down"),
+        input!("f_act_rr", "N", 7, "Actuator force at the rear-right corner, body up and wheel down"),
+    ]);
+    v.extend([
+        output!("z_s", "m", "Body heave Z_s, positive up", |o| o.x[Z_S]),
+        in_deg(output!("phi", "rad", "Body roll phi, positive raises the left side", |o| o.x[PHI])),
+        in_deg(output!("theta", "rad", "Body pitch theta, positive lowers the front", |o| o.x[THETA])),
+        output!("z_u_fl", "m", "Front-left wheel heave, positive up", |o| o.x[Z_U + FL]),
+        output!("z_u_fr", "m", "Front-right wheel heave, positive up", |o| o.x[Z_U + FR]),
+        output!("z_u_rl", "m", "Rear-left wheel heave, positive up", |o| o.x[Z_U + RL]),
+        output!("z_u_rr", "m", "Rear-right wheel heave, positive up", |o| o.x[Z_U + RR]),
+        output!("dz_s", "m/s", "Body heave velocity", |o| o.x[Z_S + VEL]),
+        in_deg(output!("dphi", "rad/s", "Body roll rate", |o| o.x[PHI + VEL])),
+        in_deg(output!("dtheta", "rad/s", "Body pitch rate", |o| o.x[THETA + VEL])),
+        output!("dz_u_fl", "m/s", "Front-left wheel velocity", |o| o.x[Z_U + FL + VEL]),
+        output!("dz_u_fr", "m/s", "Front-right wheel velocity", |o| o.x[Z_U + FR + VEL]),
+        output!("dz_u_rl", "m/s", "Rear-left wheel velocity", |o| o.x[Z_U + RL + VEL]),
+        output!("dz_u_rr", "m/s", "Rear-right wheel velocity", |o| o.x[Z_U + RR + VEL]),
+        output!("a_z_s", "m/s2", "Body heave acceleration (Eq. 5)", |o| o.acc[0]),
+        output!("a_phi", "rad/s2", "Body roll acceleration (Eq. 5)", |o| o.acc[1]),
+        output!("a_theta", "rad/s2", "Body pitch acceleration (Eq. 5)", |o| o.acc[2]),
+        output!("road_fl", "m", "Road height applied under the front-left wheel", |o| o.road[FL]),
+        output!("road_fr", "m", "Road height applied under the front-right wheel", |o| o.road[FR]),
+        output!("road_rl", "m", "Road height applied under the rear-left wheel", |o| o.road[RL]),
+        output!("road_rr", "m", "Road height applied under the rear-right wheel", |o| o.road[RR]),
+        output!("defl_fl", "m", "Front-left suspension deflection u, positive = extension", |o| o.defl[FL]),
+        output!("defl_fr", "m", "Front-right suspension deflection u, positive = extension", |o| o.defl[FR]),
+        output!("defl_rl", "m", "Rear-left suspension deflection u, positive = extension", |o| o.defl[RL]),
+        output!("defl_rr", "m", "Rear-right suspension deflection u, positive = extension", |o| o.defl[RR]),
+        output!("f_tire_fl", "N", "Front-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[FL]),
+        output!("f_tire_fr", "N", "Front-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[FR]),
+        output!("f_tire_rl", "N", "Rear-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[RL]),
+        output!("f_tire_rr", "N", "Rear-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[RR]),
+        output!("m_bar", "N.m", "Front stabilizer-bar moment M, Eq. 4/9", |o| o.m_bar),
+        output!("z_s_max", "m", "max |z_s| over [stats_t_start, t]", |o| o.stats.max[0]),
+        in_deg(output!("phi_max", "rad", "max |phi| over [stats_t_start, t]", |o| o.stats.max[1])),
+        in_deg(output!("theta_max", "rad", "max |theta| over [stats_t_start, t]", |o| o.stats.max[2])),
+        output!("z_u_max_fl", "m", "max |z_u_fl| over [stats_t_start, t]", |o| o.stats.max[3]),
+        output!("z_u_max_fr", "m", "max |z_u_fr| over [stats_t_start, t]", |o| o.stats.max[4]),
+        output!("z_u_max_rl", "m", "max |z_u_rl| over [stats_t_start, t]", |o| o.stats.max[5]),
+        output!("z_u_max_rr", "m", "max |z_u_rr| over [stats_t_start, t]", |o| o.stats.max[N_MAX - 1]),
+        output!("a_z_s_rms", "m/s2", "RMS of the body heave acceleration over [stats_t_start, t]", |o| o.stats.a_z_s_rms),
+        counter(output!("solver_steps", "", "Accepted solver steps since initialization", |o| o.counters.accepted as f64)),
+        counter(output!("solver_rejected", "", "Rejected solver steps since initialization", |o| o.counters.rejected as f64)),
+        counter(output!("solver_nfev", "", "Right-hand-side evaluations since initialization", |o| o.counters.nfev as f64)),
+    ]);
+    v
+});
+
+const STATE_UNITS: [&str; NX] = [
+    "m", "rad", "rad", "m", "m", "m", "m", "m/s", "rad/s", "rad/s", "m/s", "m/s", "m/s", "m/s",
+];
+
+macro_rules! x0_access {
+    ($($i:literal),*) => {
+        [$(Access::Param { get: |c: &Config| c.x0[$i], set: |c: &mut Config, v: f64| c.x0[$i] = v }),*]
+    };
+}
+const X0_ACCESS: [Access; NX] = x0_access!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13);
+
+/// Value reference of a variable by name (for tests and tools).
+pub fn vr(name: &str) -> Option<u32> {
+    VARS.iter().position(|v| v.name == name).map(|i| i as u32)
+}
+
+/// Log categories declared in modelDescription.xml and honoured by the logger.
+pub const LOG_CATEGORIES: [LogCategory; 5] = [
+    LogCategory { name: "logStatusError", description: "Errors: illegal calls, bad arguments, bad parameters" },
+    LogCategory { name: "logStatusWarning", description: "Warnings" },
+    LogCategory { name: "logStatusDiscard", description: "Steps that could not be completed" },
+    LogCategory { name: "logEvents", description: "Initialization, reset and termination" },
+    LogCategory { name: "logSolver", description: "Solver statistics at fmi2Terminate" },
+];
+
+fn base(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
+    BaseUnit { kg, m, s, rad, factor: 1.0, offset: 0.0 }
+}
+
+fn units() -> Vec<Unit> {
+    let plain = |name, b: Option<BaseUnit>| Unit {
+        name,
+        base: b.unwrap_or_default(),
+        display_units: vec![],
+    };
+    let mut deg_base = base(0, 0, 0, 1);
+    deg_base.factor = std::f64::consts::PI / 180.0;
+    let to_deg = DisplayUnit { name: "deg", factor: 180.0 / std::f64::consts::PI, offset: 0.0 };
+    let to_deg_s = DisplayUnit { name: "deg/s", factor: 180.0 / std::f64::consts::PI, offset: 0.0 };
+    vec![
+        plain("1", Some(base(0, 0, 0, 0))),
+        plain("s", Some(base(0, 0, 1, 0))),
+        plain("Hz", Some(base(0, 0, -1, 0))),
+        plain("m", Some(base(0, 1, 0, 0))),
+        plain("m/s", Some(base(0, 1, -1, 0))),
+        plain("m/s2", Some(base(0, 1, -2, 0))),
+        Unit { name: "rad", base: base(0, 0, 0, 1), display_units: vec![to_deg] },
+        Unit { name: "rad/s", base: base(0, 0, -1, 1), display_units: vec![to_deg_s] },
+        plain("rad/s2", Some(base(0, 0, -2, 1))),
+        plain("deg", Some(deg_base)),
+        plain("kg", Some(base(1, 0, 0, 0))),
+        plain("kg.m2", Some(base(1, 2, 0, 0))),
+        plain("N", Some(base(1, 1, -2, 0))),
+        plain("N.m", Some(base(1, 2, -2, 0))),
+        plain("N.m/rad", Some(base(1, 2, -2, -1))),
+        plain("N/m", Some(base(1, 0, -2, 0))),
+        plain("N/m3", Some(base(1, -2, -2, 0))),
+        plain("N.s/m", Some(base(1, 0, -1, 0))),
+        // N (s/m)^0.5 has half-integer SI exponents: no BaseUnit can say it
+        plain("N.s0.5/m0.5", None),
+    ]
+}
+
+/// Start value of a row: parameters from `Config::default()`, inputs 0.
+fn start(v: &Var, defaults: &Config) -> Option<f64> {
+    match v.access {
+        Access::Param { get, .. } => Some(get(defaults)),
+        Access::Input(_) => Some(0.0),
+        _ => None,
+    }
+}
+
+/// The interface of FullCar.fmu, generated from [`VARS`].
+pub fn model_description() -> Fmu {
+    let defaults = Config::default();
+    let variables = VARS
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Variable {
+            name: v.name,
+            value_reference: i as u32,
+            ty: v.ty,
+            causality: v.causality,
+            variability: v.variability,
+            initial: match v.causality {
+                Causality::Parameter => Some(Initial::Exact),
+                Causality::CalculatedParameter => Some(Initial::Calculated),
+                Causality::Output => Some(Initial::Calculated),
+                _ => None,
+            },
+            start: start(v, &defaults),
+            unit: v.unit,
+            display_unit: v.display_unit,
+            description: v.description,
+            min: v.min,
+            max: v.max,
+        })
+        .collect();
+    Fmu {
+        model_name: "FullCar",
+        description: "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
+                      with its own adaptive Dormand-Prince 5(4) solver",
+        author: "FullCar developers",
+        version: env!("CARGO_PKG_VERSION"),
+        generation_tool: concat!("fullcar fmu_build ", env!("CARGO_PKG_VERSION")),
+        co_simulation: CoSimulation {
+            model_identifier: "FullCar",
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: true,
+            max_output_derivative_order: 1,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: false,
+        },
+        units: units(),
+        log_categories: LOG_CATEGORIES.to_vec(),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            tolerance: 1e-6,
+            step_size: 1e-3,
+        },
+        variables,
+    }
+}
+
+/// A table row by name.
+pub fn by_name(name: &str) -> Option<&'static Var> {
+    VARS.iter().find(|v| v.name == name)
+}
+
+/// Sets a parameter by name, as a master would before initialization.
+pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), String> {
+    match by_name(name).map(|v| v.access) {
+        Some(Access::Param { set, .. }) => {
+            set(cfg, value);
+            Ok(())
+        }
+        Some(_) => Err(format!("{name} is not a parameter")),
+        None => Err(format!("no variable named {name}")),
+    }
+}
