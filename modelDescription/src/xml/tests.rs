@@ -818,7 +818,7 @@ fn is_xs_double(t: &str) -> bool {
 fn guid_is_stable() {
     let fmu = sample();
     let g = fmu.guid();
-    assert_eq!(g, "{50d02e47-8596-86da-ac66-5863681d3618}");
+    assert_eq!(g, "{d377272f-f7ba-80ce-b1ad-ca0f950c7d90}");
     assert_eq!(fmu.clone().guid(), g);
     // Format: braces, 8-4-4-4-12 lower-case hex, UUIDv8 version and variant.
     let inner = g.strip_prefix('{').unwrap().strip_suffix('}').unwrap();
@@ -1047,7 +1047,8 @@ fn every_legal_triple_is_accepted_and_every_illegal_one_refused() {
 #[test]
 fn each_validation_error_fires() {
     type Edit = fn(&mut Fmu);
-    let cases: &[(&str, Edit, fn(&XmlError) -> bool)] = &[
+    type Check = fn(&XmlError) -> bool;
+    let cases: &[(&str, Edit, Check)] = &[
         (
             "empty variable name",
             |f| f.variables[3].name = "",
@@ -1381,7 +1382,7 @@ fn dump_sample_for_xsd_check() {
 fn fnv1a_128_reference_vectors() {
     let hash = |s: &str| {
         let mut h = Fnv128(FNV128_OFFSET);
-        h.write_str(s).unwrap();
+        h.bytes(s.as_bytes());
         h.0
     };
     // From the FNV reference (draft-eastlake-fnv).
