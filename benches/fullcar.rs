@@ -20,11 +20,19 @@ fn main() {
         "{:<24} {:>8} {:>10} {:>10} {:>9} {:>9} {:>10}",
         "run", "tol", "steps/run", "ms/run", "accepted", "rejected", "nfev"
     );
-    let tols: &[f64] = if quick { &[1e-6] } else { &[1e-4, 1e-6, 1e-8, 1e-10] };
+    let tols: &[f64] = if quick {
+        &[1e-6]
+    } else {
+        &[1e-4, 1e-6, 1e-8, 1e-10]
+    };
     for &events in &[true, false] {
         for &tol in tols {
             for &(label, n) in &[("1 x 20 s", 1u64), ("20000 x 1 ms", 20_000)] {
-                let mut cfg = Config { tolerance: tol, damper_events: events, ..Config::default() };
+                let mut cfg = Config {
+                    tolerance: tol,
+                    damper_events: events,
+                    ..Config::default()
+                };
                 cfg.stats_t_start = 10.0;
                 let (ms, sim) = time_run(&cfg, n, if quick { 3 } else { 10 });
                 let c = sim.counters();
@@ -47,7 +55,8 @@ fn time_run(cfg: &Config, n: u64, reps: usize) -> (f64, Sim) {
         sim.start(0.0).expect("valid config");
         let t = Instant::now();
         for k in 1..=n {
-            sim.advance(20.0 * k as f64 / n as f64).expect("run completes");
+            sim.advance(20.0 * k as f64 / n as f64)
+                .expect("run completes");
         }
         times.push(t.elapsed().as_secs_f64() * 1e3);
         last = Some(sim);

@@ -29,7 +29,9 @@ fn run() -> Result<(), String> {
             "--step" => step = num(&val()?)?,
             "--set" => {
                 let kv = val()?;
-                let (k, v) = kv.split_once('=').ok_or(format!("--set {kv}: want name=value"))?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or(format!("--set {kv}: want name=value"))?;
                 fullcar::vars::set_parameter(&mut cfg, k, num(v)?).map_err(|e| e.to_string())?;
             }
             _ => return Err(format!("unknown argument {a}")),

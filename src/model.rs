@@ -91,7 +91,11 @@ pub struct ParamError {
 
 impl std::fmt::Display for ParamError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} = {:?} is invalid: {}", self.name, self.value, self.rule)
+        write!(
+            f,
+            "{} = {:?} is invalid: {}",
+            self.name, self.value, self.rule
+        )
     }
 }
 
@@ -241,7 +245,8 @@ impl Car {
         let c_th = x[THETA].cos();
         let c_ph = x[PHI].cos();
         for (j, d) in du.iter_mut().enumerate() {
-            *d = x[Z_S + VEL] + self.lambda[j] * c_th * x[THETA + VEL]
+            *d = x[Z_S + VEL]
+                + self.lambda[j] * c_th * x[THETA + VEL]
                 + self.rho_half_s[j] * c_ph * x[PHI + VEL]
                 - x[Z_U + j + VEL];
         }

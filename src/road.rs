@@ -52,7 +52,8 @@ impl SquareWave {
     /// Index of the half period in which `t` lies for each corner:
     /// n_j = floor(2 f t + psi_j / pi); the road is +h for even n, -h for odd.
     pub fn half_periods_at(&self, t: f64) -> [i64; 4] {
-        self.offsets().map(|d| (2.0 * self.f * t + d).floor() as i64)
+        self.offsets()
+            .map(|d| (2.0 * self.f * t + d).floor() as i64)
     }
 
     /// Time of the edge that starts half period `n` of a corner.
@@ -62,7 +63,13 @@ impl SquareWave {
 
     /// Road heights for the given half-period indices.
     pub fn heights(&self, n: &[i64; 4]) -> [f64; 4] {
-        n.map(|k| if k.rem_euclid(2) == 0 { self.h } else { -self.h })
+        n.map(|k| {
+            if k.rem_euclid(2) == 0 {
+                self.h
+            } else {
+                -self.h
+            }
+        })
     }
 }
 

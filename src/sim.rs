@@ -71,20 +71,50 @@ impl Config {
         use crate::model::check;
         self.car.validate()?;
         let mode = self.road_mode as f64;
-        check("road_mode", mode, matches!(self.road_mode, 0 | 1), "must be 0 (external) or 1 (square wave)")?;
+        check(
+            "road_mode",
+            mode,
+            matches!(self.road_mode, 0 | 1),
+            "must be 0 (external) or 1 (square wave)",
+        )?;
         if self.road_mode == 1 {
             self.wave.validate()?;
         }
-        check("stats_t_start", self.stats_t_start, self.stats_t_start >= 0.0, "must be finite and >= 0")?;
-        check("solver", self.solver as f64, matches!(self.solver, 0 | 1), "must be 0 (DOPRI5) or 1 (RK4)")?;
-        check("rk4_step", self.rk4_step, self.rk4_step > 0.0 && self.rk4_step <= 1.0, "must be in (0, 1] s")?;
+        check(
+            "stats_t_start",
+            self.stats_t_start,
+            self.stats_t_start >= 0.0,
+            "must be finite and >= 0",
+        )?;
+        check(
+            "solver",
+            self.solver as f64,
+            matches!(self.solver, 0 | 1),
+            "must be 0 (DOPRI5) or 1 (RK4)",
+        )?;
+        check(
+            "rk4_step",
+            self.rk4_step,
+            self.rk4_step > 0.0 && self.rk4_step <= 1.0,
+            "must be in (0, 1] s",
+        )?;
         for (i, v) in self.x0.iter().enumerate() {
-            check(crate::vars::initial_state_name(i), *v, true, "must be finite")?;
+            check(
+                crate::vars::initial_state_name(i),
+                *v,
+                true,
+                "must be finite",
+            )?;
         }
         for (name, v) in [("phi_0", self.x0[PHI]), ("theta_0", self.x0[THETA])] {
             check(name, v, v.abs() < 1.5, "must be in (-1.5, 1.5) rad")?;
         }
-        check("tolerance", self.tolerance, self.tolerance > 0.0 && self.tolerance < 1.0, "must be in (0, 1)")?;
+        check(
+            "tolerance",
+            self.tolerance,
+            self.tolerance > 0.0 && self.tolerance < 1.0,
+            "must be in (0, 1)",
+        )?;
         Ok(())
     }
 
@@ -119,7 +149,10 @@ pub enum SimError {
     Param(ParamError),
     Solver(SolverError),
     /// more steps in one advance than any sane run needs
-    TooManySteps { t: f64, steps: u64 },
+    TooManySteps {
+        t: f64,
+        steps: u64,
+    },
 }
 
 impl std::fmt::Display for SimError {
@@ -128,7 +161,10 @@ impl std::fmt::Display for SimError {
             SimError::Param(e) => e.fmt(f),
             SimError::Solver(e) => e.fmt(f),
             SimError::TooManySteps { t, steps } => {
-                write!(f, "gave up at t = {t:?} s after {steps} solver steps in one call")
+                write!(
+                    f,
+                    "gave up at t = {t:?} s after {steps} solver steps in one call"
+                )
             }
         }
     }
@@ -328,7 +364,13 @@ impl Sim {
 
     /// One solver step towards `limit` with the current right-hand side.
     fn solver_step(&mut self, limit: f64) -> Result<f64, SolverError> {
-        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        let plant = Self::plant(
+            &self.car,
+            &self.edges,
+            &self.cfg.wave,
+            &self.inputs,
+            self.stats.open,
+        );
         self.ode.step(&plant, limit)
     }
 
@@ -366,7 +408,10 @@ impl Sim {
         while self.ode.t < t_end {
             steps += 1;
             if steps > MAX_STEPS_PER_ADVANCE {
-                return Err(SimError::TooManySteps { t: self.ode.t, steps });
+                return Err(SimError::TooManySteps {
+                    t: self.ode.t,
+                    steps,
+                });
             }
             let brk = self.next_break();
             let limit = t_end.min(brk);
@@ -472,7 +517,13 @@ impl Sim {
         if lands {
             h = span;
         }
-        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        let plant = Self::plant(
+            &self.car,
+            &self.edges,
+            &self.cfg.wave,
+            &self.inputs,
+            self.stats.open,
+        );
         let (t0, y0) = (self.ode.t, self.ode.y);
         let y1 = rk4_step(&plant, t0, &y0, h, &mut self.rk4_nfev);
         self.rk4_steps += 1;
@@ -544,7 +595,11 @@ const TOL_SAFETY: f64 = 1.0;
 
 fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
     if a.abs() < 1e-300 {
-        return if b.abs() > 1e-300 { vec![-c / b] } else { vec![] };
+        return if b.abs() > 1e-300 {
+            vec![-c / b]
+        } else {
+            vec![]
+        };
     }
     let disc = b * b - 4.0 * a * c;
     if disc < 0.0 {
@@ -573,7 +628,11 @@ fn find_root(g: &impl Fn(f64) -> f64, a: f64, b: f64, rising: bool) -> f64 {
     let mut side = 0i32;
     for _ in 0..100 {
         let mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
-        let mid = if mid > lo && mid < hi { mid } else { 0.5 * (lo + hi) };
+        let mid = if mid > lo && mid < hi {
+            mid
+        } else {
+            0.5 * (lo + hi)
+        };
         let g_mid = sgn * g(mid);
         if g_mid < 0.0 {
             lo = mid;

@@ -20,8 +20,20 @@ pub const STATE_NAMES: [&str; NX] = [
 ];
 
 const INITIAL_NAMES: [&str; NX] = [
-    "z_s_0", "phi_0", "theta_0", "z_u_fl_0", "z_u_fr_0", "z_u_rl_0", "z_u_rr_0", "dz_s_0",
-    "dphi_0", "dtheta_0", "dz_u_fl_0", "dz_u_fr_0", "dz_u_rl_0", "dz_u_rr_0",
+    "z_s_0",
+    "phi_0",
+    "theta_0",
+    "z_u_fl_0",
+    "z_u_fr_0",
+    "z_u_rl_0",
+    "z_u_rr_0",
+    "dz_s_0",
+    "dphi_0",
+    "dtheta_0",
+    "dz_u_fl_0",
+    "dz_u_fr_0",
+    "dz_u_rl_0",
+    "dz_u_rr_0",
 ];
 
 /// Name of the parameter holding the initial value of state `i`.
@@ -255,12 +267,20 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         }),
     ]);
     let x0_desc = [
-        "Initial body heave", "Initial body roll", "Initial body pitch",
-        "Initial front-left wheel heave", "Initial front-right wheel heave",
-        "Initial rear-left wheel heave", "Initial rear-right wheel heave",
-        "Initial body heave velocity", "Initial body roll rate", "Initial body pitch rate",
-        "Initial front-left wheel velocity", "Initial front-right wheel velocity",
-        "Initial rear-left wheel velocity", "Initial rear-right wheel velocity",
+        "Initial body heave",
+        "Initial body roll",
+        "Initial body pitch",
+        "Initial front-left wheel heave",
+        "Initial front-right wheel heave",
+        "Initial rear-left wheel heave",
+        "Initial rear-right wheel heave",
+        "Initial body heave velocity",
+        "Initial body roll rate",
+        "Initial body pitch rate",
+        "Initial front-left wheel velocity",
+        "Initial front-right wheel velocity",
+        "Initial rear-left wheel velocity",
+        "Initial rear-right wheel velocity",
     ];
     for i in 0..NX {
         let unit = STATE_UNITS[i];
@@ -269,63 +289,245 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         p.unit = unit;
         p.description = x0_desc[i];
         p.access = X0_ACCESS[i];
-        if unit == "rad" {
+        if unit.starts_with("rad") {
             p = in_deg(p);
         }
         v.push(p);
     }
     v.extend([
-        input!("road_in_fl", "m", 0, "External road height under the front-left wheel (road_mode = 0)"),
-        input!("road_in_fr", "m", 1, "External road height under the front-right wheel (road_mode = 0)"),
-        input!("road_in_rl", "m", 2, "External road height under the rear-left wheel (road_mode = 0)"),
-        input!("road_in_rr", "m", 3, "External road height under the rear-right wheel (road_mode = 0)"),
-        input!("f_act_fl", "N", 4, "Actuator force at the front-left corner, body up and wheel down"),
-        input!("f_act_fr", "N", 5, "Actuator force at the front-right corner, body up and wheel down"),
-        input!("f_act_rl", "N", 6, "Actuator force at the rear-left corner, body up and wheel down"),
-        input!("f_act_rr", "N", 7, "Actuator force at the rear-right corner, body up and wheel down"),
+        input!(
+            "road_in_fl",
+            "m",
+            0,
+            "External road height under the front-left wheel (road_mode = 0)"
+        ),
+        input!(
+            "road_in_fr",
+            "m",
+            1,
+            "External road height under the front-right wheel (road_mode = 0)"
+        ),
+        input!(
+            "road_in_rl",
+            "m",
+            2,
+            "External road height under the rear-left wheel (road_mode = 0)"
+        ),
+        input!(
+            "road_in_rr",
+            "m",
+            3,
+            "External road height under the rear-right wheel (road_mode = 0)"
+        ),
+        input!(
+            "f_act_fl",
+            "N",
+            4,
+            "Actuator force at the front-left corner, body up and wheel down"
+        ),
+        input!(
+            "f_act_fr",
+            "N",
+            5,
+            "Actuator force at the front-right corner, body up and wheel down"
+        ),
+        input!(
+            "f_act_rl",
+            "N",
+            6,
+            "Actuator force at the rear-left corner, body up and wheel down"
+        ),
+        input!(
+            "f_act_rr",
+            "N",
+            7,
+            "Actuator force at the rear-right corner, body up and wheel down"
+        ),
     ]);
     v.extend([
         output!("z_s", "m", "Body heave Z_s, positive up", |o| o.x[Z_S]),
-        in_deg(output!("phi", "rad", "Body roll phi, positive raises the left side", |o| o.x[PHI])),
-        in_deg(output!("theta", "rad", "Body pitch theta, positive lowers the front", |o| o.x[THETA])),
-        output!("z_u_fl", "m", "Front-left wheel heave, positive up", |o| o.x[Z_U + FL]),
-        output!("z_u_fr", "m", "Front-right wheel heave, positive up", |o| o.x[Z_U + FR]),
-        output!("z_u_rl", "m", "Rear-left wheel heave, positive up", |o| o.x[Z_U + RL]),
-        output!("z_u_rr", "m", "Rear-right wheel heave, positive up", |o| o.x[Z_U + RR]),
+        in_deg(output!(
+            "phi",
+            "rad",
+            "Body roll phi, positive raises the left side",
+            |o| o.x[PHI]
+        )),
+        in_deg(output!(
+            "theta",
+            "rad",
+            "Body pitch theta, positive lowers the front",
+            |o| o.x[THETA]
+        )),
+        output!("z_u_fl", "m", "Front-left wheel heave, positive up", |o| o
+            .x[Z_U + FL]),
+        output!("z_u_fr", "m", "Front-right wheel heave, positive up", |o| o
+            .x[Z_U + FR]),
+        output!("z_u_rl", "m", "Rear-left wheel heave, positive up", |o| o.x
+            [Z_U + RL]),
+        output!("z_u_rr", "m", "Rear-right wheel heave, positive up", |o| o
+            .x[Z_U + RR]),
         output!("dz_s", "m/s", "Body heave velocity", |o| o.x[Z_S + VEL]),
         in_deg(output!("dphi", "rad/s", "Body roll rate", |o| o.x[PHI + VEL])),
         in_deg(output!("dtheta", "rad/s", "Body pitch rate", |o| o.x[THETA + VEL])),
-        output!("dz_u_fl", "m/s", "Front-left wheel velocity", |o| o.x[Z_U + FL + VEL]),
-        output!("dz_u_fr", "m/s", "Front-right wheel velocity", |o| o.x[Z_U + FR + VEL]),
-        output!("dz_u_rl", "m/s", "Rear-left wheel velocity", |o| o.x[Z_U + RL + VEL]),
-        output!("dz_u_rr", "m/s", "Rear-right wheel velocity", |o| o.x[Z_U + RR + VEL]),
-        output!("a_z_s", "m/s2", "Body heave acceleration (Eq. 5)", |o| o.acc[0]),
-        output!("a_phi", "rad/s2", "Body roll acceleration (Eq. 5)", |o| o.acc[1]),
-        output!("a_theta", "rad/s2", "Body pitch acceleration (Eq. 5)", |o| o.acc[2]),
-        output!("road_fl", "m", "Road height applied under the front-left wheel", |o| o.road[FL]),
-        output!("road_fr", "m", "Road height applied under the front-right wheel", |o| o.road[FR]),
-        output!("road_rl", "m", "Road height applied under the rear-left wheel", |o| o.road[RL]),
-        output!("road_rr", "m", "Road height applied under the rear-right wheel", |o| o.road[RR]),
-        output!("defl_fl", "m", "Front-left suspension deflection u, positive = extension", |o| o.defl[FL]),
-        output!("defl_fr", "m", "Front-right suspension deflection u, positive = extension", |o| o.defl[FR]),
-        output!("defl_rl", "m", "Rear-left suspension deflection u, positive = extension", |o| o.defl[RL]),
-        output!("defl_rr", "m", "Rear-right suspension deflection u, positive = extension", |o| o.defl[RR]),
-        output!("f_tire_fl", "N", "Front-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[FL]),
-        output!("f_tire_fr", "N", "Front-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[FR]),
-        output!("f_tire_rl", "N", "Rear-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[RL]),
-        output!("f_tire_rr", "N", "Rear-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)", |o| o.f_tire[RR]),
-        output!("m_bar", "N.m", "Front stabilizer-bar moment M, Eq. 4/9", |o| o.m_bar),
-        output!("z_s_max", "m", "max |z_s| over [stats_t_start, t]", |o| o.stats.max[0]),
-        in_deg(output!("phi_max", "rad", "max |phi| over [stats_t_start, t]", |o| o.stats.max[1])),
-        in_deg(output!("theta_max", "rad", "max |theta| over [stats_t_start, t]", |o| o.stats.max[2])),
-        output!("z_u_max_fl", "m", "max |z_u_fl| over [stats_t_start, t]", |o| o.stats.max[3]),
-        output!("z_u_max_fr", "m", "max |z_u_fr| over [stats_t_start, t]", |o| o.stats.max[4]),
-        output!("z_u_max_rl", "m", "max |z_u_rl| over [stats_t_start, t]", |o| o.stats.max[5]),
-        output!("z_u_max_rr", "m", "max |z_u_rr| over [stats_t_start, t]", |o| o.stats.max[N_MAX - 1]),
-        output!("a_z_s_rms", "m/s2", "RMS of the body heave acceleration over [stats_t_start, t]", |o| o.stats.a_z_s_rms),
-        counter(output!("solver_steps", "", "Accepted solver steps since initialization", |o| o.counters.accepted as f64)),
-        counter(output!("solver_rejected", "", "Rejected solver steps since initialization", |o| o.counters.rejected as f64)),
-        counter(output!("solver_nfev", "", "Right-hand-side evaluations since initialization", |o| o.counters.nfev as f64)),
+        output!("dz_u_fl", "m/s", "Front-left wheel velocity", |o| o.x
+            [Z_U + FL + VEL]),
+        output!("dz_u_fr", "m/s", "Front-right wheel velocity", |o| o.x
+            [Z_U + FR + VEL]),
+        output!("dz_u_rl", "m/s", "Rear-left wheel velocity", |o| o.x
+            [Z_U + RL + VEL]),
+        output!("dz_u_rr", "m/s", "Rear-right wheel velocity", |o| o.x
+            [Z_U + RR + VEL]),
+        output!("a_z_s", "m/s2", "Body heave acceleration (Eq. 5)", |o| o
+            .acc[0]),
+        output!("a_phi", "rad/s2", "Body roll acceleration (Eq. 5)", |o| o
+            .acc[1]),
+        output!(
+            "a_theta",
+            "rad/s2",
+            "Body pitch acceleration (Eq. 5)",
+            |o| o.acc[2]
+        ),
+        output!(
+            "road_fl",
+            "m",
+            "Road height applied under the front-left wheel",
+            |o| o.road[FL]
+        ),
+        output!(
+            "road_fr",
+            "m",
+            "Road height applied under the front-right wheel",
+            |o| o.road[FR]
+        ),
+        output!(
+            "road_rl",
+            "m",
+            "Road height applied under the rear-left wheel",
+            |o| o.road[RL]
+        ),
+        output!(
+            "road_rr",
+            "m",
+            "Road height applied under the rear-right wheel",
+            |o| o.road[RR]
+        ),
+        output!(
+            "defl_fl",
+            "m",
+            "Front-left suspension deflection u, positive = extension",
+            |o| o.defl[FL]
+        ),
+        output!(
+            "defl_fr",
+            "m",
+            "Front-right suspension deflection u, positive = extension",
+            |o| o.defl[FR]
+        ),
+        output!(
+            "defl_rl",
+            "m",
+            "Rear-left suspension deflection u, positive = extension",
+            |o| o.defl[RL]
+        ),
+        output!(
+            "defl_rr",
+            "m",
+            "Rear-right suspension deflection u, positive = extension",
+            |o| o.defl[RR]
+        ),
+        output!(
+            "f_tire_fl",
+            "N",
+            "Front-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
+            |o| o.f_tire[FL]
+        ),
+        output!(
+            "f_tire_fr",
+            "N",
+            "Front-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
+            |o| o.f_tire[FR]
+        ),
+        output!(
+            "f_tire_rl",
+            "N",
+            "Rear-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
+            |o| o.f_tire[RL]
+        ),
+        output!(
+            "f_tire_rr",
+            "N",
+            "Rear-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
+            |o| o.f_tire[RR]
+        ),
+        output!(
+            "m_bar",
+            "N.m",
+            "Front stabilizer-bar moment M, Eq. 4/9",
+            |o| o.m_bar
+        ),
+        output!("z_s_max", "m", "max |z_s| over [stats_t_start, t]", |o| o
+            .stats
+            .max[0]),
+        in_deg(output!(
+            "phi_max",
+            "rad",
+            "max |phi| over [stats_t_start, t]",
+            |o| o.stats.max[1]
+        )),
+        in_deg(output!(
+            "theta_max",
+            "rad",
+            "max |theta| over [stats_t_start, t]",
+            |o| o.stats.max[2]
+        )),
+        output!(
+            "z_u_max_fl",
+            "m",
+            "max |z_u_fl| over [stats_t_start, t]",
+            |o| o.stats.max[3]
+        ),
+        output!(
+            "z_u_max_fr",
+            "m",
+            "max |z_u_fr| over [stats_t_start, t]",
+            |o| o.stats.max[4]
+        ),
+        output!(
+            "z_u_max_rl",
+            "m",
+            "max |z_u_rl| over [stats_t_start, t]",
+            |o| o.stats.max[5]
+        ),
+        output!(
+            "z_u_max_rr",
+            "m",
+            "max |z_u_rr| over [stats_t_start, t]",
+            |o| o.stats.max[N_MAX - 1]
+        ),
+        output!(
+            "a_z_s_rms",
+            "m/s2",
+            "RMS of the body heave acceleration over [stats_t_start, t]",
+            |o| o.stats.a_z_s_rms
+        ),
+        counter(output!(
+            "solver_steps",
+            "",
+            "Accepted solver steps since initialization",
+            |o| o.counters.accepted as f64
+        )),
+        counter(output!(
+            "solver_rejected",
+            "",
+            "Rejected solver steps since initialization",
+            |o| o.counters.rejected as f64
+        )),
+        counter(output!(
+            "solver_nfev",
+            "",
+            "Right-hand-side evaluations since initialization",
+            |o| o.counters.nfev as f64
+        )),
     ]);
     v
 });
@@ -348,27 +550,57 @@ pub fn vr(name: &str) -> Option<u32> {
 
 /// Log categories declared in modelDescription.xml and honoured by the logger.
 pub const LOG_CATEGORIES: [LogCategory; 5] = [
-    LogCategory { name: "logStatusError", description: "Errors: illegal calls, bad arguments, bad parameters" },
-    LogCategory { name: "logStatusWarning", description: "Warnings" },
-    LogCategory { name: "logStatusDiscard", description: "Steps that could not be completed" },
-    LogCategory { name: "logEvents", description: "Initialization, reset and termination" },
-    LogCategory { name: "logSolver", description: "Solver statistics at fmi2Terminate" },
+    LogCategory {
+        name: "logStatusError",
+        description: "Errors: illegal calls, bad arguments, bad parameters",
+    },
+    LogCategory {
+        name: "logStatusWarning",
+        description: "Warnings",
+    },
+    LogCategory {
+        name: "logStatusDiscard",
+        description: "Steps that could not be completed",
+    },
+    LogCategory {
+        name: "logEvents",
+        description: "Initialization, reset and termination",
+    },
+    LogCategory {
+        name: "logSolver",
+        description: "Solver statistics at fmi2Terminate",
+    },
 ];
 
 fn base(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
-    BaseUnit { kg, m, s, rad, factor: 1.0, offset: 0.0 }
+    BaseUnit {
+        kg,
+        m,
+        s,
+        rad,
+        factor: 1.0,
+        offset: 0.0,
+    }
 }
 
 fn units() -> Vec<Unit> {
-    let plain = |name, b: Option<BaseUnit>| Unit {
+    let plain = |name, base: Option<BaseUnit>| Unit {
         name,
-        base: b.unwrap_or_default(),
+        base,
         display_units: vec![],
     };
     let mut deg_base = base(0, 0, 0, 1);
     deg_base.factor = std::f64::consts::PI / 180.0;
-    let to_deg = DisplayUnit { name: "deg", factor: 180.0 / std::f64::consts::PI, offset: 0.0 };
-    let to_deg_s = DisplayUnit { name: "deg/s", factor: 180.0 / std::f64::consts::PI, offset: 0.0 };
+    let to_deg = DisplayUnit {
+        name: "deg",
+        factor: 180.0 / std::f64::consts::PI,
+        offset: 0.0,
+    };
+    let to_deg_s = DisplayUnit {
+        name: "deg/s",
+        factor: 180.0 / std::f64::consts::PI,
+        offset: 0.0,
+    };
     vec![
         plain("1", Some(base(0, 0, 0, 0))),
         plain("s", Some(base(0, 0, 1, 0))),
@@ -376,8 +608,16 @@ fn units() -> Vec<Unit> {
         plain("m", Some(base(0, 1, 0, 0))),
         plain("m/s", Some(base(0, 1, -1, 0))),
         plain("m/s2", Some(base(0, 1, -2, 0))),
-        Unit { name: "rad", base: base(0, 0, 0, 1), display_units: vec![to_deg] },
-        Unit { name: "rad/s", base: base(0, 0, -1, 1), display_units: vec![to_deg_s] },
+        Unit {
+            name: "rad",
+            base: Some(base(0, 0, 0, 1)),
+            display_units: vec![to_deg],
+        },
+        Unit {
+            name: "rad/s",
+            base: Some(base(0, 0, -1, 1)),
+            display_units: vec![to_deg_s],
+        },
         plain("rad/s2", Some(base(0, 0, -2, 1))),
         plain("deg", Some(deg_base)),
         plain("kg", Some(base(1, 0, 0, 0))),

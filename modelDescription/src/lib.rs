@@ -93,7 +93,8 @@ pub struct DisplayUnit {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Unit {
     pub name: &'static str,
-    pub base: BaseUnit,
+    /// None for a unit that SI base units cannot express (non-integer exponents)
+    pub base: Option<BaseUnit>,
     pub display_units: Vec<DisplayUnit>,
 }
 

@@ -585,15 +585,16 @@ impl Fmu {
             if !unit_names.insert(u.name) {
                 return Err(err("declared more than once".into()));
             }
-            let b = &u.base;
-            if !b.factor.is_finite() || b.factor == 0.0 {
-                return Err(err(format!(
-                    "BaseUnit factor {} must be finite and non-zero",
-                    b.factor
-                )));
-            }
-            if !b.offset.is_finite() {
-                return Err(err(format!("BaseUnit offset {} is not finite", b.offset)));
+            if let Some(b) = &u.base {
+                if !b.factor.is_finite() || b.factor == 0.0 {
+                    return Err(err(format!(
+                        "BaseUnit factor {} must be finite and non-zero",
+                        b.factor
+                    )));
+                }
+                if !b.offset.is_finite() {
+                    return Err(err(format!("BaseUnit offset {} is not finite", b.offset)));
+                }
             }
             let mut display_names = HashSet::new();
             for d in &u.display_units {
@@ -814,20 +815,21 @@ impl Fmu {
         for u in &self.units {
             element(w, "Unit", &[("name", u.name.to_string())], false).write_inner_content(
                 |w| {
-                    let b = &u.base;
-                    let mut a: Vec<(&str, String)> =
-                        [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
-                            .into_iter()
-                            .filter(|(_, e)| *e != 0)
-                            .map(|(k, e)| (k, e.to_string()))
-                            .collect();
-                    if b.factor != 1.0 {
-                        a.push(("factor", real_str(b.factor)));
+                    if let Some(b) = &u.base {
+                        let mut a: Vec<(&str, String)> =
+                            [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+                                .into_iter()
+                                .filter(|(_, e)| *e != 0)
+                                .map(|(k, e)| (k, e.to_string()))
+                                .collect();
+                        if b.factor != 1.0 {
+                            a.push(("factor", real_str(b.factor)));
+                        }
+                        if b.offset != 0.0 {
+                            a.push(("offset", real_str(b.offset)));
+                        }
+                        element(w, "BaseUnit", &a, false).write_empty()?;
                     }
-                    if b.offset != 0.0 {
-                        a.push(("offset", real_str(b.offset)));
-                    }
-                    element(w, "BaseUnit", &a, false).write_empty()?;
                     for d in &u.display_units {
                         let mut a = vec![("name", d.name.to_string())];
                         if d.factor != 1.0 {
@@ -1040,12 +1042,14 @@ impl Fmu {
         h.u64(self.units.len() as u64);
         for u in &self.units {
             h.s(u.name);
-            let b = &u.base;
-            for e in [b.kg, b.m, b.s, b.rad] {
-                h.i(i64::from(e));
+            h.b(u.base.is_some());
+            if let Some(b) = &u.base {
+                for e in [b.kg, b.m, b.s, b.rad] {
+                    h.i(i64::from(e));
+                }
+                h.f(b.factor);
+                h.f(b.offset);
             }
-            h.f(b.factor);
-            h.f(b.offset);
             h.u64(u.display_units.len() as u64);
             for d in &u.display_units {
                 h.s(d.name);

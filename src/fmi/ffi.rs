@@ -3,7 +3,7 @@
 //! and the instance and FMU-state boxes. Every export catches panics, so none
 //! unwinds into the master.
 
-use super::instance::{allowed, Core, FmiError, FmiResult, Instance, Mode};
+use super::instance::{allowed, Core, FmiError, FmiResult, Instance, Phase};
 use super::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK};
 use model_description::VarType;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr};
@@ -65,10 +65,11 @@ fn call(c: Component, func: &str, mask: u32, f: impl FnOnce(&mut Handle) -> FmiR
             status_of(&e)
         }
         Err(p) => {
-            h.inst.core.mode = Mode::Error;
-            h.inst
-                .logger
-                .fatal(&format!("{func}: internal error ({}); the instance is in state Error", panic_text(&*p)));
+            h.inst.core.mode = Phase::Error;
+            h.inst.logger.fatal(&format!(
+                "{func}: internal error ({}); the instance is in state Error",
+                panic_text(&*p)
+            ));
             FATAL
         }
     }
@@ -176,7 +177,11 @@ pub extern "C" fn fmi2Instantiate(
         // master may free its struct after this call.
         let callbacks = unsafe { *functions };
         let name = c_str(instance_name, "instanceName").unwrap_or("");
-        let logger = Logger::new(callbacks, if name.is_empty() { "FullCar" } else { name }, logging_on != 0);
+        let logger = Logger::new(
+            callbacks,
+            if name.is_empty() { "FullCar" } else { name },
+            logging_on != 0,
+        );
         let fail = |msg: String| {
             logger.log(Category::Error, format_args!("fmi2Instantiate: {msg}"));
             std::ptr::null_mut()
@@ -191,7 +196,12 @@ pub extern "C" fn fmi2Instantiate(
         }
         match c_str(fmu_guid, "fmuGUID") {
             Ok(g) if g == guid() => {}
-            Ok(g) => return fail(format!("fmuGUID {g} does not match this binary's {}", guid())),
+            Ok(g) => {
+                return fail(format!(
+                    "fmuGUID {g} does not match this binary's {}",
+                    guid()
+                ))
+            }
             Err(e) => return fail(e.to_string()),
         }
         let h = Box::new(Handle {
@@ -256,7 +266,9 @@ pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
 
 #[no_mangle]
 pub extern "C" fn fmi2Terminate(c: Component) -> Status {
-    call(c, "fmi2Terminate", allowed::TERMINATE, |h| h.inst.terminate())
+    call(c, "fmi2Terminate", allowed::TERMINATE, |h| {
+        h.inst.terminate()
+    })
 }
 
 #[no_mangle]
@@ -301,24 +313,46 @@ fn set_as<T: Copy>(
 ) -> Status {
     call(c, func, allowed::SET_REAL, |h| {
         let vrs = slice(vr, nvr, "vr")?;
-        let vals: Vec<f64> = slice(value, nvr, "value")?.iter().map(|&v| conv(v)).collect();
+        let vals: Vec<f64> = slice(value, nvr, "value")?
+            .iter()
+            .map(|&v| conv(v))
+            .collect();
         h.inst.set_values(ty, vrs, &vals)
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetReal(c: Component, vr: *const c_uint, nvr: usize, value: *mut f64) -> Status {
+pub extern "C" fn fmi2GetReal(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *mut f64,
+) -> Status {
     get_as(c, "fmi2GetReal", VarType::Real, vr, nvr, value, |v| v)
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetInteger(c: Component, vr: *const c_uint, nvr: usize, value: *mut c_int) -> Status {
-    get_as(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| v as c_int)
+pub extern "C" fn fmi2GetInteger(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *mut c_int,
+) -> Status {
+    get_as(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| {
+        v as c_int
+    })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetBoolean(c: Component, vr: *const c_uint, nvr: usize, value: *mut c_int) -> Status {
-    get_as(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| (v != 0.0) as c_int)
+pub extern "C" fn fmi2GetBoolean(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *mut c_int,
+) -> Status {
+    get_as(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+        (v != 0.0) as c_int
+    })
 }
 
 #[no_mangle]
@@ -338,18 +372,37 @@ pub extern "C" fn fmi2GetString(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetReal(c: Component, vr: *const c_uint, nvr: usize, value: *const f64) -> Status {
+pub extern "C" fn fmi2SetReal(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *const f64,
+) -> Status {
     set_as(c, "fmi2SetReal", VarType::Real, vr, nvr, value, |v| v)
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetInteger(c: Component, vr: *const c_uint, nvr: usize, value: *const c_int) -> Status {
-    set_as(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| v as f64)
+pub extern "C" fn fmi2SetInteger(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *const c_int,
+) -> Status {
+    set_as(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| {
+        v as f64
+    })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetBoolean(c: Component, vr: *const c_uint, nvr: usize, value: *const c_int) -> Status {
-    set_as(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| (v != 0) as u8 as f64)
+pub extern "C" fn fmi2SetBoolean(
+    c: Component,
+    vr: *const c_uint,
+    nvr: usize,
+    value: *const c_int,
+) -> Status {
+    set_as(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+        (v != 0) as u8 as f64
+    })
 }
 
 #[no_mangle]
@@ -427,14 +480,23 @@ const NO_SERIALIZATION: &str =
     "FMU state serialization is not provided by this version (canSerializeFMUstate = false)";
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: Component, _state: FmuState, _size: *mut usize) -> Status {
+pub extern "C" fn fmi2SerializedFMUstateSize(
+    c: Component,
+    _state: FmuState,
+    _size: *mut usize,
+) -> Status {
     call(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |_| {
         Err(FmiError::Unsupported(NO_SERIALIZATION))
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(c: Component, _state: FmuState, _bytes: *mut c_char, _size: usize) -> Status {
+pub extern "C" fn fmi2SerializeFMUstate(
+    c: Component,
+    _state: FmuState,
+    _bytes: *mut c_char,
+    _size: usize,
+) -> Status {
     call(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |_| {
         Err(FmiError::Unsupported(NO_SERIALIZATION))
     })
@@ -462,11 +524,16 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     _dv_known: *const f64,
     _dv_unknown: *mut f64,
 ) -> Status {
-    call(c, "fmi2GetDirectionalDerivative", allowed::DIRECTIONAL, |_| {
-        Err(FmiError::Unsupported(
-            "directional derivatives are not provided (providesDirectionalDerivative = false)",
-        ))
-    })
+    call(
+        c,
+        "fmi2GetDirectionalDerivative",
+        allowed::DIRECTIONAL,
+        |_| {
+            Err(FmiError::Unsupported(
+                "directional derivatives are not provided (providesDirectionalDerivative = false)",
+            ))
+        },
+    )
 }
 
 // ---------------------------------------------------------------- co-simulation
@@ -479,12 +546,17 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     order: *const c_int,
     value: *const f64,
 ) -> Status {
-    call(c, "fmi2SetRealInputDerivatives", allowed::SET_INPUT_DERIVATIVES, |h| {
-        let vrs = slice(vr, nvr, "vr")?;
-        let orders = slice(order, nvr, "order")?;
-        let values = slice(value, nvr, "value")?;
-        h.inst.set_input_derivatives(vrs, orders, values)
-    })
+    call(
+        c,
+        "fmi2SetRealInputDerivatives",
+        allowed::SET_INPUT_DERIVATIVES,
+        |h| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let orders = slice(order, nvr, "order")?;
+            let values = slice(value, nvr, "value")?;
+            h.inst.set_input_derivatives(vrs, orders, values)
+        },
+    )
 }
 
 #[no_mangle]
@@ -495,17 +567,29 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     order: *const c_int,
     value: *mut f64,
 ) -> Status {
-    call(c, "fmi2GetRealOutputDerivatives", allowed::GET_OUTPUT_DERIVATIVES, |h| {
-        let vrs = slice(vr, nvr, "vr")?;
-        let orders = slice(order, nvr, "order")?;
-        let out = slice_mut(value, nvr, "value")?;
-        h.inst.get_output_derivatives(vrs, orders, out)
-    })
+    call(
+        c,
+        "fmi2GetRealOutputDerivatives",
+        allowed::GET_OUTPUT_DERIVATIVES,
+        |h| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let orders = slice(order, nvr, "order")?;
+            let out = slice_mut(value, nvr, "value")?;
+            h.inst.get_output_derivatives(vrs, orders, out)
+        },
+    )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2DoStep(c: Component, current: f64, step: f64, _no_prior_state: c_int) -> Status {
-    call(c, "fmi2DoStep", allowed::DO_STEP, |h| h.inst.do_step(current, step))
+pub extern "C" fn fmi2DoStep(
+    c: Component,
+    current: f64,
+    step: f64,
+    _no_prior_state: c_int,
+) -> Status {
+    call(c, "fmi2DoStep", allowed::DO_STEP, |h| {
+        h.inst.do_step(current, step)
+    })
 }
 
 #[no_mangle]
@@ -546,7 +630,9 @@ pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut f64) 
 
 #[no_mangle]
 pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut c_int) -> Status {
-    call(c, "fmi2GetIntegerStatus", allowed::STATUS, |_| Err(no_async(kind)))
+    call(c, "fmi2GetIntegerStatus", allowed::STATUS, |_| {
+        Err(no_async(kind))
+    })
 }
 
 #[no_mangle]
@@ -556,12 +642,18 @@ pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut c_
             return Err(no_async(kind));
         }
         // after a failed step the simulation cannot go on: the master should terminate
-        *out_ptr(value, "value")? = (h.inst.core.mode == Mode::StepFailed) as c_int;
+        *out_ptr(value, "value")? = (h.inst.core.mode == Phase::StepFailed) as c_int;
         Ok(())
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *const c_char) -> Status {
-    call(c, "fmi2GetStringStatus", allowed::STATUS, |_| Err(no_async(kind)))
+pub extern "C" fn fmi2GetStringStatus(
+    c: Component,
+    kind: c_int,
+    _value: *mut *const c_char,
+) -> Status {
+    call(c, "fmi2GetStringStatus", allowed::STATUS, |_| {
+        Err(no_async(kind))
+    })
 }

@@ -10,7 +10,7 @@ use model_description::{Causality, VarType};
 
 /// FMI 2.0 co-simulation states (a bit each, for the allowed-state masks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
+pub enum Phase {
     Instantiated = 1,
     InitializationMode = 2,
     StepComplete = 4,
@@ -19,22 +19,22 @@ pub enum Mode {
     Error = 32,
 }
 
-impl Mode {
+impl Phase {
     pub fn name(self) -> &'static str {
         match self {
-            Mode::Instantiated => "Instantiated",
-            Mode::InitializationMode => "InitializationMode",
-            Mode::StepComplete => "StepComplete",
-            Mode::StepFailed => "StepFailed",
-            Mode::Terminated => "Terminated",
-            Mode::Error => "Error",
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::StepFailed => "StepFailed",
+            Phase::Terminated => "Terminated",
+            Phase::Error => "Error",
         }
     }
 }
 
 /// Allowed-state masks of FMI 2.0 CS (standard, section 4.2.4).
 pub mod allowed {
-    use super::Mode::*;
+    use super::Phase::*;
     const ANY: u32 = Instantiated as u32
         | InitializationMode as u32
         | StepComplete as u32
@@ -64,12 +64,29 @@ pub mod allowed {
 /// Everything that went wrong in a call, with what the log message needs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FmiError {
-    IllegalCall { mode: Mode },
-    Null { arg: &'static str },
-    UnknownVr { vr: u32 },
-    WrongType { vr: u32, name: &'static str, want: VarType },
-    NotSettable { name: &'static str, why: &'static str },
-    BadValue { name: &'static str, value: f64, rule: String },
+    IllegalCall {
+        mode: Phase,
+    },
+    Null {
+        arg: &'static str,
+    },
+    UnknownVr {
+        vr: u32,
+    },
+    WrongType {
+        vr: u32,
+        name: &'static str,
+        want: VarType,
+    },
+    NotSettable {
+        name: &'static str,
+        why: &'static str,
+    },
+    BadValue {
+        name: &'static str,
+        value: f64,
+        rule: String,
+    },
     Invalid(String),
     /// a step that could not be completed: fmi2Discard
     Discard(String),
@@ -100,7 +117,7 @@ pub type FmiResult<T = ()> = Result<T, FmiError>;
 /// The part of an instance that an FMU state saves and restores.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Core {
-    pub mode: Mode,
+    pub mode: Phase,
     pub sim: Sim,
     /// inputs as set by the master, applied at the next doStep
     pub inputs: Inputs,
@@ -116,7 +133,7 @@ pub struct Core {
 impl Core {
     pub fn new() -> Core {
         Core {
-            mode: Mode::Instantiated,
+            mode: Phase::Instantiated,
             sim: Sim::new(Config::default()),
             inputs: Inputs::default(),
             start_time: 0.0,
@@ -168,7 +185,12 @@ impl Instance {
         Ok(v)
     }
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> FmiResult {
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> FmiResult {
         if let Some(tol) = tolerance {
             if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
                 return Err(FmiError::BadValue {
@@ -204,7 +226,7 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> FmiResult {
-        self.core.mode = Mode::InitializationMode;
+        self.core.mode = Phase::InitializationMode;
         self.core.dirty = true;
         Ok(())
     }
@@ -220,9 +242,12 @@ impl Instance {
         self.core.sim.set_inputs(self.core.inputs);
         self.core.t_comm = t0;
         self.core.last_successful_time = t0;
-        self.core.mode = Mode::StepComplete;
+        self.core.mode = Phase::StepComplete;
         self.core.dirty = true;
-        self.logger.log(Category::Events, format_args!("initialized at t = {t0:?} s"));
+        self.logger.log(
+            Category::Events,
+            format_args!("initialized at t = {t0:?} s"),
+        );
         Ok(())
     }
 
@@ -238,13 +263,14 @@ impl Instance {
                 self.core.sim.t()
             ),
         );
-        self.core.mode = Mode::Terminated;
+        self.core.mode = Phase::Terminated;
         Ok(())
     }
 
     pub fn reset(&mut self) {
         self.core = Core::new();
-        self.logger.log(Category::Events, format_args!("reset to the start values"));
+        self.logger
+            .log(Category::Events, format_args!("reset to the start values"));
     }
 
     /// Outputs are computed once after a change, then served from the snapshot.
@@ -255,11 +281,13 @@ impl Instance {
             } else {
                 // initialization mode: outputs of the start values
                 let mut trial = self.core.sim.clone();
-                trial.start(self.core.start_time).map_err(|e| FmiError::BadValue {
-                    name: e.name,
-                    value: e.value,
-                    rule: e.rule,
-                })?;
+                trial
+                    .start(self.core.start_time)
+                    .map_err(|e| FmiError::BadValue {
+                        name: e.name,
+                        value: e.value,
+                        rule: e.rule,
+                    })?;
                 trial.set_inputs(self.core.inputs);
                 Snapshot::of(&trial)
             };
@@ -302,7 +330,7 @@ impl Instance {
         let mode = self.core.mode;
         match v.access {
             Access::Param { .. } => {
-                if !matches!(mode, Mode::Instantiated | Mode::InitializationMode) {
+                if !matches!(mode, Phase::Instantiated | Phase::InitializationMode) {
                     return Err(FmiError::NotSettable {
                         name: v.name,
                         why: "a fixed parameter can only be set before fmi2ExitInitializationMode",
@@ -379,7 +407,12 @@ impl Instance {
         Ok(())
     }
 
-    pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> FmiResult {
+    pub fn set_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> FmiResult {
         let mut slots = Vec::with_capacity(vrs.len());
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
             let v = Self::var(vr, VarType::Real)?;
@@ -393,7 +426,8 @@ impl Instance {
                 return Err(FmiError::BadValue {
                     name: v.name,
                     value: order as f64,
-                    rule: "derivative order must be 1 (the FMU interpolates inputs linearly)".into(),
+                    rule: "derivative order must be 1 (the FMU interpolates inputs linearly)"
+                        .into(),
                 });
             }
             if !value.is_finite() {
@@ -418,7 +452,12 @@ impl Instance {
         Ok(())
     }
 
-    pub fn get_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], out: &mut [f64]) -> FmiResult {
+    pub fn get_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        out: &mut [f64],
+    ) -> FmiResult {
         let snap = *self.snapshot()?;
         for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let v = Self::var(vr, VarType::Real)?;
@@ -478,7 +517,7 @@ impl Instance {
             Ok(()) => {
                 let snap = *self.snapshot()?;
                 if snap.x.iter().chain(&snap.acc).any(|v| !v.is_finite()) {
-                    self.core.mode = Mode::StepFailed;
+                    self.core.mode = Phase::StepFailed;
                     return Err(FmiError::Discard(format!(
                         "the solution is not finite at t = {t_end:?} s"
                     )));
@@ -488,7 +527,7 @@ impl Instance {
                 Ok(())
             }
             Err(e) => {
-                self.core.mode = Mode::StepFailed;
+                self.core.mode = Phase::StepFailed;
                 self.core.last_successful_time = self.core.sim.t();
                 Err(FmiError::Discard(format!(
                     "step from {current:?} s to {t_end:?} s failed: {e}; last successful time {:?} s",

@@ -70,8 +70,12 @@ impl Logger {
                 .iter()
                 .position(|c| c.to_bytes() == name.as_bytes())
                 .ok_or_else(|| {
-                    let known: Vec<_> = CATEGORY_NAMES.iter().map(|c| c.to_string_lossy()).collect();
-                    format!("unknown log category {name:?} (known: {})", known.join(", "))
+                    let known: Vec<_> =
+                        CATEGORY_NAMES.iter().map(|c| c.to_string_lossy()).collect();
+                    format!(
+                        "unknown log category {name:?} (known: {})",
+                        known.join(", ")
+                    )
                 })?;
             chosen.push(i);
         }
@@ -96,10 +100,14 @@ impl Logger {
             _ => OK,
         };
         let always = status != OK;
-        if !always && !(self.logging_on && self.enabled[category as usize]) {
+        if !(always || self.logging_on && self.enabled[category as usize]) {
             return;
         }
-        self.emit(status, CATEGORY_NAMES[category as usize], &message.to_string());
+        self.emit(
+            status,
+            CATEGORY_NAMES[category as usize],
+            &message.to_string(),
+        );
     }
 
     /// A message after a panic, with status fmi2Fatal.

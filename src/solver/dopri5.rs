@@ -114,6 +114,27 @@ impl<const N: usize> Dopri5<N> {
         self.cont = [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]];
     }
 
+    /// Restart at (t, y) where f(t, y) = `f` is already known (no evaluation).
+    pub fn restart_with(&mut self, t: f64, y: [f64; N], f: [f64; N]) {
+        self.reset(t, y);
+        self.f = f;
+        self.fsal = true;
+    }
+
+    /// A fresh solver with the same tolerances and error weights, at (t, y)
+    /// with known f(t, y) and a first step `h`.
+    pub fn twin(&self, t: f64, y: [f64; N], f: [f64; N], h: f64) -> Self {
+        let mut s = Dopri5::new(self.rtol, self.atol, self.err_weight);
+        s.restart_with(t, y, f);
+        s.h = h;
+        s
+    }
+
+    /// f(t, y) at the current point, if known.
+    pub fn derivative(&self) -> Option<&[f64; N]> {
+        self.fsal.then_some(&self.f)
+    }
+
     /// The right-hand side has changed (a road edge, a new input): the FSAL
     /// stage must be evaluated again.
     pub fn invalidate_rhs(&mut self) {
@@ -133,10 +154,10 @@ impl<const N: usize> Dopri5<N> {
         let sc: [f64; N] = std::array::from_fn(|i| self.atol[i] + self.rtol * self.y[i].abs());
         let mut dnf: f64 = 0.0;
         let mut dny: f64 = 0.0;
-        for i in 0..N {
+        for (i, s) in sc.iter().enumerate() {
             if self.err_weight[i] > 0.0 {
-                dnf = dnf.max((self.f[i] / sc[i]).abs());
-                dny = dny.max((self.y[i] / sc[i]).abs());
+                dnf = dnf.max((self.f[i] / s).abs());
+                dny = dny.max((self.y[i] / s).abs());
             }
         }
         let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
@@ -150,9 +171,9 @@ impl<const N: usize> Dopri5<N> {
         sys.rhs(self.t + h, &y1, &mut f1);
         self.counters.nfev += 1;
         let mut der2: f64 = 0.0;
-        for i in 0..N {
+        for (i, s) in sc.iter().enumerate() {
             if self.err_weight[i] > 0.0 {
-                der2 = der2.max(((f1[i] - self.f[i]) / sc[i]).abs());
+                der2 = der2.max(((f1[i] - self.f[i]) / s).abs());
             }
         }
         der2 /= h;
@@ -192,7 +213,8 @@ impl<const N: usize> Dopri5<N> {
             if err <= 1.0 {
                 self.facold = err.max(1e-4);
                 let fac11 = err.powf(EXPO1);
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac =
+                    (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let h_next = h / fac;
                 self.store_dense(h, &y_new, &k);
                 self.t = if lands { t_limit } else { self.t + h };
@@ -200,7 +222,11 @@ impl<const N: usize> Dopri5<N> {
                 self.f = f_new;
                 self.counters.accepted += 1;
                 // a step cut short by the limit says little about the next one
-                self.h = if lands { h_next.max(h_proposal) } else { h_next };
+                self.h = if lands {
+                    h_next.max(h_proposal)
+                } else {
+                    h_next
+                };
                 return Ok(h);
             }
             if !err.is_finite() {
@@ -247,14 +273,14 @@ impl<const N: usize> Dopri5<N> {
         }
         sys.rhs(t + C5 * h, &yt, &mut k5);
         for i in 0..N {
-            yt[i] = y[i]
-                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         sys.rhs(t + h, &yt, &mut k6);
         let mut y_new = [0.0; N];
         for i in 0..N {
-            y_new[i] = y[i]
-                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         sys.rhs(t + h, &y_new, &mut k7);
         self.counters.nfev += 6;
@@ -262,8 +288,7 @@ impl<const N: usize> Dopri5<N> {
         for i in 0..N {
             if self.err_weight[i] > 0.0 {
                 let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                        + E7 * k7[i]);
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
                 let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
                 err = err.max((e / sc).abs());
             }
@@ -283,9 +308,8 @@ impl<const N: usize> Dopri5<N> {
             self.cont[1][i] = ydiff;
             self.cont[2][i] = bspl;
             self.cont[3][i] = ydiff - h * k7[i] - bspl;
-            self.cont[4][i] = h
-                * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
-                    + D7 * k7[i]);
+            self.cont[4][i] =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
         self.f_old = *k1;
         self.t_old = self.t;

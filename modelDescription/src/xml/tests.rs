@@ -202,12 +202,12 @@ fn sample() -> Fmu {
         units: vec![
             Unit {
                 name: "s",
-                base: si(0, 0, 1, 0),
+                base: Some(si(0, 0, 1, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "m",
-                base: si(0, 1, 0, 0),
+                base: Some(si(0, 1, 0, 0)),
                 display_units: vec![DisplayUnit {
                     name: "mm",
                     factor: 1000.0,
@@ -216,17 +216,17 @@ fn sample() -> Fmu {
             },
             Unit {
                 name: "kg",
-                base: si(1, 0, 0, 0),
+                base: Some(si(1, 0, 0, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "N/m",
-                base: si(1, 0, -2, 0),
+                base: Some(si(1, 0, -2, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "rad",
-                base: si(0, 0, 0, 1),
+                base: Some(si(0, 0, 0, 1)),
                 display_units: vec![DisplayUnit {
                     name: "deg",
                     factor: 180.0 / std::f64::consts::PI,
@@ -235,20 +235,20 @@ fn sample() -> Fmu {
             },
             Unit {
                 name: "deg",
-                base: BaseUnit {
+                base: Some(BaseUnit {
                     rad: 1,
                     factor: std::f64::consts::PI / 180.0,
                     ..Default::default()
-                },
+                }),
                 display_units: vec![],
             },
             Unit {
                 name: "m_above_ref",
-                base: BaseUnit {
+                base: Some(BaseUnit {
                     m: 1,
                     offset: 0.5,
                     ..Default::default()
-                },
+                }),
                 display_units: vec![DisplayUnit {
                     name: "cm_above_ref",
                     factor: 100.0,
@@ -818,7 +818,7 @@ fn is_xs_double(t: &str) -> bool {
 fn guid_is_stable() {
     let fmu = sample();
     let g = fmu.guid();
-    assert_eq!(g, "{d377272f-f7ba-80ce-b1ad-ca0f950c7d90}");
+    assert_eq!(g, "{8f606e2b-fb62-8337-9d8f-40ec767596df}");
     assert_eq!(fmu.clone().guid(), g);
     // Format: braces, 8-4-4-4-12 lower-case hex, UUIDv8 version and variant.
     let inner = g.strip_prefix('{').unwrap().strip_suffix('}').unwrap();
@@ -862,9 +862,15 @@ fn guid_changes_on_every_kind_of_edit() {
             f.co_simulation.can_serialize_fmu_state = true
         }),
         ("unit name", |f| f.units[2].name = "kilogram"),
-        ("unit exponent", |f| f.units[3].base.s = -1),
-        ("unit factor", |f| f.units[5].base.factor = 0.0175),
-        ("unit offset", |f| f.units[6].base.offset = 0.25),
+        ("unit exponent", |f| {
+            f.units[3].base.as_mut().unwrap().s = -1
+        }),
+        ("unit factor", |f| {
+            f.units[5].base.as_mut().unwrap().factor = 0.0175
+        }),
+        ("unit offset", |f| {
+            f.units[6].base.as_mut().unwrap().offset = 0.25
+        }),
         ("display unit factor", |f| {
             f.units[4].display_units[0].factor = 57.3
         }),
@@ -1231,7 +1237,7 @@ fn each_validation_error_fires() {
         ),
         (
             "zero unit factor",
-            |f| f.units[2].base.factor = 0.0,
+            |f| f.units[2].base.as_mut().unwrap().factor = 0.0,
             |e| matches!(e, XmlError::InvalidUnit { unit, .. } if unit == "kg"),
         ),
         (
