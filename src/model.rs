@@ -24,6 +24,48 @@ pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 /// Roll sign rho_j of each corner (+1 left, -1 right), SPEC 1.1.
 const RHO: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
+/// Exact sine and cosine (to an ulp or two), fast for the small body
+/// angles the car actually reaches: Taylor series through x^17 / x^18 for
+/// |x| <= 0.8 (truncation below 1e-19), the library functions beyond.
+/// Not the small-angle approximation: SPEC 1.1 wants the exact trigonometry.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.8 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    // sin x = x (1 - x^2/3! + x^4/5! - ...), cos x = 1 - x^2/2! + x^4/4! - ...
+    const S: [f64; 9] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362880.0,
+        -1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        -1.0 / 1307674368000.0,
+        1.0 / 355687428096000.0,
+        -1.0 / 121645100408832000.0,
+    ];
+    const C: [f64; 9] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40320.0,
+        -1.0 / 3628800.0,
+        1.0 / 479001600.0,
+        -1.0 / 87178291200.0,
+        1.0 / 20922789888000.0,
+        -1.0 / 6402373705728000.0,
+    ];
+    let mut ps = S[8];
+    let mut pc = C[8];
+    for k in (0..8).rev() {
+        ps = ps * x2 + S[k];
+        pc = pc * x2 + C[k];
+    }
+    (x + x * x2 * ps, 1.0 + x2 * pc)
+}
+
 /// Car parameters by their SPEC 1.5 names (paper Table 1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CarParams {
@@ -242,8 +284,8 @@ impl Car {
     /// Suspension deflection rates u-dot_j (SPEC 1.1): the damper reversals are their roots.
     #[inline]
     pub fn deflection_rates(&self, x: &[f64], du: &mut [f64; 4]) {
-        let c_th = x[THETA].cos();
-        let c_ph = x[PHI].cos();
+        let c_th = sin_cos(x[THETA]).1;
+        let c_ph = sin_cos(x[PHI]).1;
         for (j, d) in du.iter_mut().enumerate() {
             *d = x[Z_S + VEL]
                 + self.lambda[j] * c_th * x[THETA + VEL]
@@ -252,11 +294,44 @@ impl Car {
         }
     }
 
+    /// Time derivatives of the deflection rates, d(u-dot_j)/dt, from the state
+    /// and its derivative: used to refine the time of a damper reversal.
+    pub fn deflection_accels(&self, x: &[f64], dx: &[f64]) -> [f64; 4] {
+        let (s_th, c_th) = sin_cos(x[THETA]);
+        let (s_ph, c_ph) = sin_cos(x[PHI]);
+        let (w_th, w_ph) = (x[THETA + VEL], x[PHI + VEL]);
+        std::array::from_fn(|j| {
+            dx[Z_S + VEL]
+                + self.lambda[j] * (c_th * dx[THETA + VEL] - s_th * w_th * w_th)
+                + self.rho_half_s[j] * (c_ph * dx[PHI + VEL] - s_ph * w_ph * w_ph)
+                - dx[Z_U + j + VEL]
+        })
+    }
+
+    /// Spring force F_s,j = k_lin u + k_nl u^3 (paper Eq. 1).
+    #[inline(always)]
+    fn spring(&self, j: usize, u: f64) -> f64 {
+        u * (self.k_lin[j] + self.k_nl[j] * u * u)
+    }
+
+    /// Damper force F_c,j = c_lin u' - c_asym |u'| + c_nl sqrt|u'| sgn u' (paper Eq. 2).
+    #[inline(always)]
+    fn damper(&self, j: usize, du: f64) -> f64 {
+        let abs_du = du.abs();
+        self.c_lin[j] * du - self.c_asym[j] * abs_du + self.c_nl[j] * abs_du.sqrt().copysign(du)
+    }
+
+    /// Bar moment M = -k_bar (phi - (Z_u,fl - Z_u,fr)/s) (paper Eq. 4/9).
+    #[inline(always)]
+    fn bar_moment(&self, x: &[f64; NX]) -> f64 {
+        -self.k_bar * (x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s)
+    }
+
     /// Corner kinematics and force laws (SPEC 1.1-1.2, paper Eqs. 1-4, 9).
-    #[inline]
     pub fn forces(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> Forces {
-        let (s_th, c_th) = x[THETA].sin_cos();
-        let (s_ph, c_ph) = x[PHI].sin_cos();
+        let x: &[f64; NX] = x.try_into().expect("14 states");
+        let (s_th, c_th) = sin_cos(x[THETA]);
+        let (s_ph, c_ph) = sin_cos(x[PHI]);
         let mut f = Forces::default();
         for j in 0..4 {
             let z_u = x[Z_U + j];
@@ -265,45 +340,51 @@ impl Car {
                 + self.lambda[j] * c_th * x[THETA + VEL]
                 + self.rho_half_s[j] * c_ph * x[PHI + VEL]
                 - x[Z_U + j + VEL];
-            let fs = u * (self.k_lin[j] + self.k_nl[j] * u * u);
-            let abs_du = du.abs();
-            let fc = self.c_lin[j] * du - self.c_asym[j] * abs_du
-                + self.c_nl[j] * abs_du.sqrt().copysign(du);
             f.u[j] = u;
             f.du[j] = du;
-            f.f_spring[j] = fs;
-            f.f_damper[j] = fc;
+            f.f_spring[j] = self.spring(j, u);
+            f.f_damper[j] = self.damper(j, du);
             f.f_tire[j] = self.k_tire[j] * (z_u - road[j]);
-            f.p[j] = fs + fc - f_act[j];
+            f.p[j] = f.f_spring[j] + f.f_damper[j] - f_act[j];
         }
         f.cos_theta = c_th;
         f.cos_phi = c_ph;
-        f.m_bar = -self.k_bar * (x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s);
+        f.m_bar = self.bar_moment(x);
         f
     }
 
     /// Equations of motion (SPEC 1.3, paper Eqs. 5-7 with the pitch typo fixed):
-    /// writes dx = (velocities, accelerations).
+    /// writes dx = (velocities, accelerations). The hot path of the solver:
+    /// the same laws as [`Car::forces`], without filling its record.
     #[inline]
     pub fn rhs(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4], dx: &mut [f64]) {
-        let f = self.forces(x, road, f_act);
-        let (c_th, c_ph) = (f.cos_theta, f.cos_phi);
+        let x: &[f64; NX] = x.try_into().expect("14 states");
+        let dx: &mut [f64; NX] = dx.try_into().expect("14 derivatives");
+        let (s_th, c_th) = sin_cos(x[THETA]);
+        let (s_ph, c_ph) = sin_cos(x[PHI]);
+        let m_bar = self.bar_moment(x);
+        let b_bar = m_bar * self.inv_s;
+        // bar reaction on the front wheels: B_fl = -M/s, B_fr = +M/s
+        let bar = [-b_bar, b_bar, 0.0, 0.0];
         let (mut sum_p, mut sum_roll, mut sum_pitch) = (0.0, 0.0, 0.0);
         for j in 0..4 {
-            sum_p += f.p[j];
-            sum_roll += self.rho_half_s[j] * f.p[j];
-            sum_pitch += self.lambda[j] * f.p[j];
+            let z_u = x[Z_U + j];
+            let u = x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - z_u;
+            let du = x[Z_S + VEL]
+                + self.lambda[j] * c_th * x[THETA + VEL]
+                + self.rho_half_s[j] * c_ph * x[PHI + VEL]
+                - x[Z_U + j + VEL];
+            let p = self.spring(j, u) + self.damper(j, du) - f_act[j];
+            let f_tire = self.k_tire[j] * (z_u - road[j]);
+            sum_p += p;
+            sum_roll += self.rho_half_s[j] * p;
+            sum_pitch += self.lambda[j] * p;
+            dx[Z_U + j + VEL] = (p - f_tire + bar[j]) * self.inv_m_u[j];
         }
         dx[..VEL].copy_from_slice(&x[VEL..NX]);
         dx[Z_S + VEL] = -sum_p * self.inv_m_s;
-        dx[PHI + VEL] = (-c_ph * sum_roll + f.m_bar) * self.inv_i_phi;
+        dx[PHI + VEL] = (-c_ph * sum_roll + m_bar) * self.inv_i_phi;
         dx[THETA + VEL] = -c_th * sum_pitch * self.inv_i_theta;
-        // bar reaction on the front wheels: B_fl = -M/s, B_fr = +M/s
-        let b_bar = f.m_bar * self.inv_s;
-        let bar = [-b_bar, b_bar, 0.0, 0.0];
-        for j in 0..4 {
-            dx[Z_U + j + VEL] = (f.p[j] - f.f_tire[j] + bar[j]) * self.inv_m_u[j];
-        }
     }
 
     /// Mechanical energy: kinetic + springs + tires + bar. With zero road and
@@ -324,5 +405,25 @@ impl Car {
         }
         let twist = x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s;
         e + 0.5 * self.k_bar * twist * twist
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos;
+
+    /// The fast path agrees with the library to an ulp or two over its range.
+    #[test]
+    fn sin_cos_is_exact() {
+        let mut worst: f64 = 0.0;
+        for k in -100_000..=100_000 {
+            let x = 0.8 * k as f64 / 100_000.0;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            let ulp = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
+            worst = worst.max((s - s0).abs() / ulp(s0)).max((c - c0).abs() / ulp(c0));
+        }
+        assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert_eq!(sin_cos(1.2), 1.2f64.sin_cos());
     }
 }

@@ -44,6 +44,8 @@ pub struct Config {
     pub rk4_step: f64,
     /// stop on every damper reversal (root of u-dot_j) instead of stepping over it
     pub damper_events: bool,
+    /// take the steps next to a reversal in r = sqrt|t - t*| (with damper_events)
+    pub sqrt_substitution: bool,
     /// initial positions and velocities, in state order
     pub x0: [f64; NX],
     /// relative and absolute tolerance (fmi2SetupExperiment)
@@ -60,6 +62,7 @@ impl Default for Config {
             solver: 0,
             rk4_step: 1e-3,
             damper_events: true,
+            sqrt_substitution: true,
             x0: [0.0; NX],
             tolerance: 1e-6,
         }
@@ -190,14 +193,19 @@ struct Plant<'a> {
     car: &'a Car,
     road: [Ramp; 4],
     f_act: [Ramp; 4],
+    /// some input has a slope: evaluate the ramps at t
+    ramps: bool,
     quadrature: bool,
 }
 
 impl Rhs<NY> for Plant<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
-        let road = self.road.map(|r| r.at(t));
-        let f_act = self.f_act.map(|r| r.at(t));
+        let (road, f_act) = if self.ramps {
+            (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)))
+        } else {
+            (self.road.map(|r| r.value), self.f_act.map(|r| r.value))
+        };
         self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
@@ -354,10 +362,12 @@ impl Sim {
             Some(e) => e.heights(wave).map(Ramp::constant),
             None => inputs.road,
         };
+        let ramps = road.iter().chain(&inputs.f_act).any(|r| r.slope != 0.0);
         Plant {
             car,
             road,
             f_act: inputs.f_act,
+            ramps,
             quadrature,
         }
     }
@@ -445,32 +455,167 @@ impl Sim {
         self.solver_step(limit)?;
         let mut fresh = [false; 4];
         if self.cfg.damper_events {
-            if let Some((t_root, corners)) = self.first_reversal() {
-                // redo the step so that it ends on the reversal
+            let mut du = [0.0; 4];
+            self.car.deflection_rates(self.x(), &mut du);
+            if let Some((t_root, corners)) = self.first_reversal(&du) {
+                let (_, h_tentative) = self.ode.last_step();
                 self.ode.undo_last_step();
+                if self.cfg.sqrt_substitution {
+                    fresh = self.cross_reversal(t_root, corners, h_tentative, limit)?;
+                    self.ode.h = h_proposal;
+                    self.car.deflection_rates(self.x(), &mut du);
+                    self.update_du_signs(fresh, &du);
+                    return Ok(());
+                }
+                // redo the step so that it ends on the reversal
                 self.ode.h = t_root - t0;
                 self.solver_step(t_root)?;
                 if self.ode.t == t_root {
                     fresh = corners;
                     self.ode.h = self.ode.h.max(h_proposal);
                 }
+                self.car.deflection_rates(self.x(), &mut du);
             }
-            self.update_du_signs(fresh);
+            self.update_du_signs(fresh, &du);
         }
-        self.check_finite()?;
+        // an accepted DOPRI5 step is finite (a non-finite trial counts as rejected)
         if self.stats.open {
-            self.update_max_dense();
+            track_max(&mut self.stats.max, &self.ode);
         }
         Ok(())
     }
 
+    /// Integrates across a damper reversal at about `t_root` without losing
+    /// order: on both sides the square-root term makes the solution a series
+    /// in |t - t*|^(1/2), so the steps next to t* are taken in r with
+    /// t = t* - (sigma0 - r)^2 before and t = t* + r^2 after, where it is
+    /// smooth. The root is refined by Newton on u-dot_j until the kink sits
+    /// where the map puts it. Returns the corners that sit on a reversal at
+    /// the end (no sign test for them until the next step ends).
+    fn cross_reversal(
+        &mut self,
+        t_root: f64,
+        corners: [bool; 4],
+        h_tentative: f64,
+        limit: f64,
+    ) -> Result<[bool; 4], SimError> {
+        let (t0, y0) = (self.ode.t, self.ode.y);
+        let f0 = *self.ode.derivative().expect("undo keeps f(t0)");
+        let j = corners.iter().position(|&c| c).expect("a reversing corner");
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        let root_slack = 1e-3 * tol.powf(2.0 / 3.0);
+        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        let mut t_star = t_root;
+        let mut extra = Counters::default();
+        let (y_star, f_star, max_pre) = loop {
+            let sigma0 = (t_star - t0).sqrt();
+            let warp = Warp { plant: &plant, t_star, sigma0, pre: true };
+            let mut w = self.ode.twin(0.0, y0, f0.map(|v| v * 2.0 * sigma0), sigma0);
+            let mut max = self.stats.max;
+            while w.t < sigma0 {
+                w.step(&warp, sigma0)?;
+                if self.stats.open {
+                    track_max(&mut max, &w);
+                }
+            }
+            let mut f = [0.0; NY];
+            plant.rhs(t_star, &w.y, &mut f);
+            w.counters.nfev += 1;
+            add(&mut extra, w.counters);
+            let mut du = [0.0; 4];
+            self.car.deflection_rates(&w.y[..NX], &mut du);
+            let ddu = self.car.deflection_accels(&w.y[..NX], &f[..NX]);
+            let dt = -du[j] / ddu[j];
+            let t_new = t_star + dt;
+            let refine = dt.is_finite()
+                && dt.abs() > root_slack
+                && t_new > t0
+                && t_new < t0 + 1.5 * h_tentative
+                && extra.accepted < 64;
+            if !refine {
+                break (w.y, f, max);
+            }
+            t_star = t_new;
+        };
+        self.stats.max = max_pre;
+        let mut fresh = corners;
+        let span = (limit - t_star).min(h_tentative);
+        if span > 0.0 {
+            let r_end = span.sqrt();
+            let warp = Warp { plant: &plant, t_star, sigma0: 0.0, pre: false };
+            let mut w = self.ode.twin(0.0, y_star, [0.0; NY], r_end);
+            let mut r_stop = r_end;
+            while w.t < r_stop {
+                w.step(&warp, r_stop)?;
+                // another corner reversing inside the step: end the stretch on its root
+                if let Some((r_root, others)) = self.reversal_in(&w, &corners) {
+                    w.undo_last_step();
+                    w.h = r_root - w.t;
+                    r_stop = r_root;
+                    w.step(&warp, r_stop)?;
+                    if w.t == r_stop {
+                        for k in 0..4 {
+                            fresh[k] |= others[k];
+                        }
+                    }
+                }
+                if self.stats.open {
+                    track_max(&mut self.stats.max, &w);
+                }
+            }
+            let dtdr = 2.0 * w.t;
+            let t_end = if w.t == r_end { t_star + span } else { t_star + w.t * w.t };
+            let t_end = if span == limit - t_star && w.t == r_end { limit } else { t_end };
+            let f_end = w.derivative().map(|f| f.map(|v| v / dtdr));
+            add(&mut extra, w.counters);
+            match f_end {
+                Some(f) if dtdr > 0.0 => self.ode.restart_with(t_end, w.y, f),
+                _ => self.ode.reset(t_end, w.y),
+            }
+            for k in 0..4 {
+                if corners[k] {
+                    fresh[k] = false;
+                    self.du_sign[k] = !self.du_sign[k];
+                }
+            }
+        } else {
+            self.ode.restart_with(t_star, y_star, f_star);
+        }
+        add(&mut self.ode.counters, extra);
+        Ok(fresh)
+    }
+
+    /// Earliest sign change of u-dot_k inside the last step of `w`, for the
+    /// corners not in `skip`, in w's own independent variable.
+    fn reversal_in(&self, w: &Dopri5<NY>, skip: &[bool; 4]) -> Option<(f64, [bool; 4])> {
+        let car = &self.car;
+        let (r0, h) = w.last_step();
+        let mut du = [0.0; 4];
+        car.deflection_rates(&w.y[..NX], &mut du);
+        let mut roots = [f64::INFINITY; 4];
+        for k in 0..4 {
+            if !skip[k] && !self.du_skip[k] && (du[k] >= 0.0) != self.du_sign[k] {
+                let g = |r: f64| {
+                    let y = w.dense(r);
+                    let mut d = [0.0; 4];
+                    car.deflection_rates(&y[..NX], &mut d);
+                    d[k]
+                };
+                let root = find_root(&g, r0, r0 + h, !self.du_sign[k]);
+                if root < r0 + h * (1.0 - 1e-9) && root > r0 {
+                    roots[k] = root;
+                }
+            }
+        }
+        let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
+        first.is_finite().then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
+    }
+
     /// Earliest root of u-dot_j inside the last step, if any corner changed
     /// sign, with the corners that reverse there.
-    fn first_reversal(&self) -> Option<(f64, [bool; 4])> {
+    fn first_reversal(&self, du: &[f64; 4]) -> Option<(f64, [bool; 4])> {
         let car = &self.car;
         let (t_old, h) = self.ode.last_step();
-        let mut du = [0.0; 4];
-        car.deflection_rates(self.x(), &mut du);
         let mut roots = [f64::INFINITY; 4];
         for j in 0..4 {
             if !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
@@ -499,9 +644,7 @@ impl Sim {
     /// Signs of u-dot_j at the end of the step. A corner that has just
     /// reversed (`fresh`) sits on its root, so its sign is not read there but
     /// after the next step.
-    fn update_du_signs(&mut self, fresh: [bool; 4]) {
-        let mut du = [0.0; 4];
-        self.car.deflection_rates(self.x(), &mut du);
+    fn update_du_signs(&mut self, fresh: [bool; 4], du: &[f64; 4]) {
         for j in 0..4 {
             self.du_skip[j] = fresh[j];
             if !fresh[j] {
@@ -544,23 +687,6 @@ impl Sim {
         }
     }
 
-    /// Maxima over the last DOPRI5 step: the end value, and any interior
-    /// extremum where the velocity of the dense output changes sign.
-    fn update_max_dense(&mut self) {
-        let (t0, h) = self.ode.last_step();
-        for (k, &i) in MAX_INDEX.iter().enumerate() {
-            let mut m = self.stats.max[k].max(self.ode.y[i].abs());
-            let v0 = self.ode.dense_component(i + VEL, t0);
-            let v1 = self.ode.y[i + VEL];
-            if (v0 > 0.0) != (v1 > 0.0) && h > 0.0 {
-                let g = |t: f64| self.ode.dense_component(i + VEL, t);
-                let root = find_root(&g, t0, t0 + h, v1 > 0.0);
-                m = m.max(self.ode.dense_component(i, root).abs());
-            }
-            self.stats.max[k] = m;
-        }
-    }
-
     /// Maxima over the last RK4 step from the cubic Hermite interpolant of
     /// position and velocity.
     fn update_max_hermite(&mut self, y0: &[f64; NY], h: f64) {
@@ -585,6 +711,55 @@ impl Sim {
                 }
             }
             self.stats.max[k] = m;
+        }
+    }
+}
+
+/// Maxima over the last step of `ode` (in its own independent variable):
+/// the end value, and any interior extremum where the velocity of the dense
+/// output changes sign (SPEC 1.6).
+fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
+    let (t0, h) = ode.last_step();
+    for (k, &i) in MAX_INDEX.iter().enumerate() {
+        let mut m = max[k].max(ode.y[i].abs());
+        let v0 = ode.dense_component(i + VEL, t0);
+        let v1 = ode.y[i + VEL];
+        if (v0 > 0.0) != (v1 > 0.0) && h > 0.0 {
+            let g = |t: f64| ode.dense_component(i + VEL, t);
+            let root = find_root(&g, t0, t0 + h, v1 > 0.0);
+            m = m.max(ode.dense_component(i, root).abs());
+        }
+        max[k] = m;
+    }
+}
+
+fn add(c: &mut Counters, d: Counters) {
+    c.nfev += d.nfev;
+    c.accepted += d.accepted;
+    c.rejected += d.rejected;
+}
+
+/// The plant seen through the time map of a step next to a damper reversal
+/// at t*: t = t* - (sigma0 - r)^2 before it (`pre`), t = t* + r^2 after it.
+struct Warp<'a> {
+    plant: &'a Plant<'a>,
+    t_star: f64,
+    sigma0: f64,
+    pre: bool,
+}
+
+impl Rhs<NY> for Warp<'_> {
+    #[inline]
+    fn rhs(&self, r: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+        let (t, dtdr) = if self.pre {
+            let s = self.sigma0 - r;
+            (self.t_star - s * s, 2.0 * s)
+        } else {
+            (self.t_star + r * r, 2.0 * r)
+        };
+        self.plant.rhs(t, y, dy);
+        for v in dy.iter_mut() {
+            *v *= dtdr;
         }
     }
 }

@@ -265,6 +265,13 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             },
             ..param!("damper_events", "", None, None, "Stop the adaptive solver on every damper reversal (root of du_j/dt), where the square-root damper term is not smooth", car.m_s)
         }),
+        boolean(Var {
+            access: Access::Param {
+                get: |c| if c.sqrt_substitution { 1.0 } else { 0.0 },
+                set: |c, v| c.sqrt_substitution = v != 0.0,
+            },
+            ..param!("sqrt_substitution", "", None, None, "With damper_events: integrate the steps next to a reversal t* in r = sqrt|t - t*|, where the solution is smooth again", car.m_s)
+        }),
     ]);
     let x0_desc = [
         "Initial body heave",

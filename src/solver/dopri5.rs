@@ -68,7 +68,8 @@ pub struct Dopri5<const N: usize> {
     fsal: bool,
     /// step-size proposal for the next step
     pub h: f64,
-    facold: f64,
+    /// max(err_old, 1e-4)^beta of the PI controller
+    facold_beta: f64,
     rtol: f64,
     /// absolute tolerance per component; a component with `err_weight` 0 is
     /// integrated but left out of the error control (quadratures)
@@ -79,6 +80,9 @@ pub struct Dopri5<const N: usize> {
     h_old: f64,
     cont: [[f64; N]; 5],
     f_old: [f64; N],
+    /// stages and new state of the current trial step
+    k: [[f64; N]; 7],
+    y_new: [f64; N],
     pub counters: Counters,
 }
 
@@ -92,7 +96,7 @@ impl<const N: usize> Dopri5<N> {
             f: [0.0; N],
             fsal: false,
             h: 0.0,
-            facold: 1e-4,
+            facold_beta: 1e-4f64.powf(BETA),
             rtol,
             atol,
             err_weight,
@@ -100,6 +104,8 @@ impl<const N: usize> Dopri5<N> {
             h_old: 0.0,
             cont: [[0.0; N]; 5],
             f_old: [0.0; N],
+            k: [[0.0; N]; 7],
+            y_new: [0.0; N],
             counters: Counters::default(),
         }
     }
@@ -209,17 +215,17 @@ impl<const N: usize> Dopri5<N> {
             if h < h_min {
                 return Err(SolverError::StepSizeUnderflow { t: self.t, h });
             }
-            let (y_new, f_new, err, k) = self.attempt(sys, h);
+            let err = self.attempt(sys, h);
             if err <= 1.0 {
-                self.facold = err.max(1e-4);
+                // PI control: the previous accepted error damps the change
                 let fac11 = err.powf(EXPO1);
-                let fac =
-                    (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                self.facold_beta = err.max(1e-4).powf(BETA);
                 let h_next = h / fac;
-                self.store_dense(h, &y_new, &k);
+                self.store_dense(h);
                 self.t = if lands { t_limit } else { self.t + h };
-                self.y = y_new;
-                self.f = f_new;
+                self.y = self.y_new;
+                self.f = self.k[6];
                 self.counters.accepted += 1;
                 // a step cut short by the limit says little about the next one
                 self.h = if lands {
@@ -243,64 +249,64 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// One trial step of size h: new state, its derivative, scaled error, stages.
-    #[allow(clippy::type_complexity)]
-    fn attempt(&mut self, sys: &impl Rhs<N>, h: f64) -> ([f64; N], [f64; N], f64, [[f64; N]; 7]) {
+    /// One trial step of size h: leaves the stages in `self.k`, the new state
+    /// in `self.y_new`, and returns the scaled error (infinite if not finite).
+    fn attempt(&mut self, sys: &impl Rhs<N>, h: f64) -> f64 {
         let t = self.t;
         let y = &self.y;
-        let k1 = self.f;
-        let mut k2 = [0.0; N];
-        let mut k3 = [0.0; N];
-        let mut k4 = [0.0; N];
-        let mut k5 = [0.0; N];
-        let mut k6 = [0.0; N];
-        let mut k7 = [0.0; N];
+        let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+        *k1 = self.f;
         let mut yt = [0.0; N];
         for i in 0..N {
             yt[i] = y[i] + h * A21 * k1[i];
         }
-        sys.rhs(t + C2 * h, &yt, &mut k2);
+        sys.rhs(t + C2 * h, &yt, k2);
         for i in 0..N {
             yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        sys.rhs(t + C3 * h, &yt, &mut k3);
+        sys.rhs(t + C3 * h, &yt, k3);
         for i in 0..N {
             yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
         }
-        sys.rhs(t + C4 * h, &yt, &mut k4);
+        sys.rhs(t + C4 * h, &yt, k4);
         for i in 0..N {
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
         }
-        sys.rhs(t + C5 * h, &yt, &mut k5);
+        sys.rhs(t + C5 * h, &yt, k5);
         for i in 0..N {
-            yt[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            yt[i] = y[i]
+                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
-        sys.rhs(t + h, &yt, &mut k6);
-        let mut y_new = [0.0; N];
+        sys.rhs(t + h, &yt, k6);
+        let y_new = &mut self.y_new;
         for i in 0..N {
-            y_new[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            y_new[i] = y[i]
+                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        sys.rhs(t + h, &y_new, &mut k7);
+        sys.rhs(t + h, y_new, k7);
         self.counters.nfev += 6;
         let mut err: f64 = 0.0;
+        let mut finite = true;
         for i in 0..N {
+            finite &= y_new[i].is_finite();
             if self.err_weight[i] > 0.0 {
                 let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
+                        + E7 * k7[i]);
                 let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
                 err = err.max((e / sc).abs());
             }
         }
-        if y_new.iter().any(|v| !v.is_finite()) {
-            err = f64::INFINITY;
+        if finite && err.is_finite() {
+            err
+        } else {
+            f64::INFINITY
         }
-        (y_new, k7, err, [k1, k2, k3, k4, k5, k6, k7])
     }
 
-    fn store_dense(&mut self, h: f64, y_new: &[f64; N], k: &[[f64; N]; 7]) {
-        let [k1, _, k3, k4, k5, k6, k7] = k;
+    fn store_dense(&mut self, h: f64) {
+        let [k1, _, k3, k4, k5, k6, k7] = &self.k;
+        let y_new = &self.y_new;
         for i in 0..N {
             let ydiff = y_new[i] - self.y[i];
             let bspl = h * k1[i] - ydiff;
