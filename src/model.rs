@@ -308,6 +308,13 @@ impl Car {
         })
     }
 
+    /// Size of the square-root damper term's effect on corner j's wheel
+    /// acceleration near a reversal where u-dot changes at the rate `ddu`:
+    /// c_nl sqrt(|ddu|) / m_u, the coefficient of |t - t*|^(1/2).
+    pub fn reversal_strength(&self, j: usize, ddu: f64) -> f64 {
+        self.c_nl[j] * ddu.abs().sqrt() * self.inv_m_u[j]
+    }
+
     /// Spring force F_s,j = k_lin u + k_nl u^3 (paper Eq. 1).
     #[inline(always)]
     fn spring(&self, j: usize, u: f64) -> f64 {
@@ -421,7 +428,9 @@ mod tests {
             let (s, c) = sin_cos(x);
             let (s0, c0) = x.sin_cos();
             let ulp = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
-            worst = worst.max((s - s0).abs() / ulp(s0)).max((c - c0).abs() / ulp(c0));
+            worst = worst
+                .max((s - s0).abs() / ulp(s0))
+                .max((c - c0).abs() / ulp(c0));
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
         assert_eq!(sin_cos(1.2), 1.2f64.sin_cos());

@@ -240,6 +240,12 @@ pub struct Sim {
     du_skip: [bool; 4],
     rk4_nfev: u64,
     rk4_steps: u64,
+    /// first step size accepted after the last road edge (0: none yet)
+    h_after_edge: f64,
+    edge_pending: bool,
+    /// first r-steps accepted before and after the last reversal (0: none yet)
+    h_pre: f64,
+    h_post: f64,
     started: bool,
 }
 
@@ -255,6 +261,10 @@ impl Sim {
             du_skip: [false; 4],
             rk4_nfev: 0,
             rk4_steps: 0,
+            h_after_edge: 0.0,
+            edge_pending: false,
+            h_pre: 0.0,
+            h_post: 0.0,
             started: false,
             inputs: Inputs::default(),
             cfg,
@@ -280,6 +290,10 @@ impl Sim {
         self.stats = Stats::default();
         self.rk4_nfev = 0;
         self.rk4_steps = 0;
+        self.h_after_edge = 0.0;
+        self.edge_pending = false;
+        self.h_pre = 0.0;
+        self.h_post = 0.0;
         self.started = true;
         if t0 >= self.cfg.stats_t_start {
             self.open_window();
@@ -372,6 +386,32 @@ impl Sim {
         }
     }
 
+    /// A solver step that hands back a too-large trial if a damper reversal
+    /// (sign change of u-dot_j) explains it.
+    fn solver_step_probed(&mut self, limit: f64, probe: bool) -> Result<(f64, bool), SolverError> {
+        let plant = Self::plant(
+            &self.car,
+            &self.edges,
+            &self.cfg.wave,
+            &self.inputs,
+            self.stats.open,
+        );
+        let (car, sign, skip) = (&self.car, self.du_sign, self.du_skip);
+        self.ode.step_probed(&plant, limit, |y| {
+            let mut du = [0.0; 4];
+            probe && {
+                car.deflection_rates(&y[..NX], &mut du);
+                (0..4).any(|j| !skip[j] && (du[j] >= 0.0) != sign[j])
+            }
+        })
+    }
+
+    fn first_reversal_now(&self) -> Option<(f64, [bool; 4])> {
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(self.x(), &mut du);
+        self.first_reversal(&du)
+    }
+
     /// One solver step towards `limit` with the current right-hand side.
     fn solver_step(&mut self, limit: f64) -> Result<f64, SolverError> {
         let plant = Self::plant(
@@ -442,6 +482,12 @@ impl Sim {
             if e.next_edge() <= brk {
                 e.cross(&self.cfg.wave);
                 self.ode.invalidate_rhs();
+                // every edge kicks the wheels alike: start with the step that
+                // worked after the last one instead of being rejected down to it
+                if self.h_after_edge > 0.0 {
+                    self.ode.h = self.ode.h.min(self.h_after_edge);
+                }
+                self.edge_pending = true;
             }
         }
         if !self.stats.open && brk >= self.cfg.stats_t_start {
@@ -452,7 +498,18 @@ impl Sim {
     fn dopri_step(&mut self, limit: f64) -> Result<(), SimError> {
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
-        self.solver_step(limit)?;
+        let probe = self.cfg.damper_events && self.cfg.sqrt_substitution;
+        let (mut h_taken, provisional) = self.solver_step_probed(limit, probe)?;
+        if provisional && self.first_reversal_now().is_none() {
+            // the large error was not a reversal after all: step as usual
+            self.ode.undo_last_step();
+            self.ode.h = h_taken;
+            h_taken = self.solver_step(limit)?;
+        }
+        if self.edge_pending && self.ode.t < limit {
+            self.h_after_edge = h_taken;
+            self.edge_pending = false;
+        }
         let mut fresh = [false; 4];
         if self.cfg.damper_events {
             let mut du = [0.0; 4];
@@ -503,17 +560,39 @@ impl Sim {
         let f0 = *self.ode.derivative().expect("undo keeps f(t0)");
         let j = corners.iter().position(|&c| c).expect("a reversing corner");
         let tol = self.cfg.tolerance * TOL_SAFETY;
-        let root_slack = 1e-3 * tol.powf(2.0 / 3.0);
-        let plant = Self::plant(&self.car, &self.edges, &self.cfg.wave, &self.inputs, self.stats.open);
+        let plant = Self::plant(
+            &self.car,
+            &self.edges,
+            &self.cfg.wave,
+            &self.inputs,
+            self.stats.open,
+        );
         let mut t_star = t_root;
         let mut extra = Counters::default();
         let (y_star, f_star, max_pre) = loop {
             let sigma0 = (t_star - t0).sqrt();
-            let warp = Warp { plant: &plant, t_star, sigma0, pre: true };
-            let mut w = self.ode.twin(0.0, y0, f0.map(|v| v * 2.0 * sigma0), sigma0);
+            let warp = Warp {
+                plant: &plant,
+                t_star,
+                sigma0,
+                pre: true,
+            };
+            let h_first = if self.h_pre > 0.0 {
+                self.h_pre.min(sigma0)
+            } else {
+                sigma0
+            };
+            let mut w = self
+                .ode
+                .twin(0.0, y0, f0.map(|v| v * 2.0 * sigma0), h_first);
+            let mut first = true;
             let mut max = self.stats.max;
             while w.t < sigma0 {
-                w.step(&warp, sigma0)?;
+                let hh = w.step(&warp, sigma0)?;
+                if first && w.t < sigma0 {
+                    self.h_pre = hh;
+                }
+                first = false;
                 if self.stats.open {
                     track_max(&mut max, &w);
                 }
@@ -527,8 +606,11 @@ impl Sim {
             let ddu = self.car.deflection_accels(&w.y[..NX], &f[..NX]);
             let dt = -du[j] / ddu[j];
             let t_new = t_star + dt;
+            // a kink missed by dt costs about C |dt|^1.5 (C: the square-root
+            // term's strength at the reversal); refine only when that matters
+            let strength = self.car.reversal_strength(j, ddu[j]);
             let refine = dt.is_finite()
-                && dt.abs() > root_slack
+                && strength * dt.abs().powf(1.5) > 0.1 * tol
                 && t_new > t0
                 && t_new < t0 + 1.5 * h_tentative
                 && extra.accepted < 64;
@@ -539,14 +621,30 @@ impl Sim {
         };
         self.stats.max = max_pre;
         let mut fresh = corners;
-        let span = (limit - t_star).min(h_tentative);
+        // stay in r a while: the square-root terms keep t-steps short well after t*
+        let span = (limit - t_star).min(POST_SPAN * h_tentative);
         if span > 0.0 {
             let r_end = span.sqrt();
-            let warp = Warp { plant: &plant, t_star, sigma0: 0.0, pre: false };
-            let mut w = self.ode.twin(0.0, y_star, [0.0; NY], r_end);
+            let warp = Warp {
+                plant: &plant,
+                t_star,
+                sigma0: 0.0,
+                pre: false,
+            };
+            let h_first = if self.h_post > 0.0 {
+                self.h_post.min(r_end)
+            } else {
+                r_end
+            };
+            let mut w = self.ode.twin(0.0, y_star, [0.0; NY], h_first);
+            let mut first = true;
             let mut r_stop = r_end;
             while w.t < r_stop {
-                w.step(&warp, r_stop)?;
+                let hh = w.step(&warp, r_stop)?;
+                if first && w.t < r_stop {
+                    self.h_post = hh;
+                }
+                first = false;
                 // another corner reversing inside the step: end the stretch on its root
                 if let Some((r_root, others)) = self.reversal_in(&w, &corners) {
                     w.undo_last_step();
@@ -564,8 +662,16 @@ impl Sim {
                 }
             }
             let dtdr = 2.0 * w.t;
-            let t_end = if w.t == r_end { t_star + span } else { t_star + w.t * w.t };
-            let t_end = if span == limit - t_star && w.t == r_end { limit } else { t_end };
+            let t_end = if w.t == r_end {
+                t_star + span
+            } else {
+                t_star + w.t * w.t
+            };
+            let t_end = if span == limit - t_star && w.t == r_end {
+                limit
+            } else {
+                t_end
+            };
             let f_end = w.derivative().map(|f| f.map(|v| v / dtdr));
             add(&mut extra, w.counters);
             match f_end {
@@ -608,7 +714,9 @@ impl Sim {
             }
         }
         let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
-        first.is_finite().then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
+        first
+            .is_finite()
+            .then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
     }
 
     /// Earliest root of u-dot_j inside the last step, if any corner changed
@@ -763,6 +871,9 @@ impl Rhs<NY> for Warp<'_> {
         }
     }
 }
+
+/// How long after a reversal the steps stay in r, in tentative steps.
+const POST_SPAN: f64 = 3.0;
 
 /// Internal tolerance relative to the user's: what makes the global error of
 /// a 20 s run stay within 10 x tol (SPEC section 3).

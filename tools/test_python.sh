@@ -7,4 +7,4 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 tools/setup_venv.sh
-exec .venv/bin/python -m pytest tests/python -q "$@"
+exec .venv/bin/python -m pytest -p no:cacheprovider tests/python -q "$@"

@@ -80,7 +80,7 @@ pub enum FmiError {
     },
     NotSettable {
         name: &'static str,
-        why: &'static str,
+        why: String,
     },
     BadValue {
         name: &'static str,
@@ -221,6 +221,8 @@ impl Instance {
         }
         self.core.start_time = start;
         self.core.stop_time = stop;
+        // inputs set before initialization are anchored at the start time
+        self.core.t_comm = start;
         self.core.dirty = true;
         Ok(())
     }
@@ -333,7 +335,10 @@ impl Instance {
                 if !matches!(mode, Phase::Instantiated | Phase::InitializationMode) {
                     return Err(FmiError::NotSettable {
                         name: v.name,
-                        why: "a fixed parameter can only be set before fmi2ExitInitializationMode",
+                        why: format!(
+                            "a fixed parameter can only be set in Instantiated or InitializationMode, not in state {}",
+                            mode.name()
+                        ),
                     });
                 }
             }
@@ -341,19 +346,19 @@ impl Instance {
             Access::Time => {
                 return Err(FmiError::NotSettable {
                     name: v.name,
-                    why: "it is the independent variable",
+                    why: "it is the independent variable".into(),
                 })
             }
             Access::Calculated(_) => {
                 return Err(FmiError::NotSettable {
                     name: v.name,
-                    why: "it is a calculated parameter",
+                    why: "it is a calculated parameter".into(),
                 })
             }
             Access::Output(_) => {
                 return Err(FmiError::NotSettable {
                     name: v.name,
-                    why: "it is an output",
+                    why: "it is an output".into(),
                 })
             }
         }
@@ -419,7 +424,7 @@ impl Instance {
             let Access::Input(k) = v.access else {
                 return Err(FmiError::NotSettable {
                     name: v.name,
-                    why: "input derivatives can only be set for inputs",
+                    why: "input derivatives can only be set for inputs".into(),
                 });
             };
             if order != 1 {

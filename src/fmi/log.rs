@@ -62,7 +62,8 @@ impl Logger {
         }
     }
 
-    /// fmi2SetDebugLogging: no categories means all of them.
+    /// fmi2SetDebugLogging: no categories means all of them; with loggingOn
+    /// and a list, only the listed categories are logged (FMI 2.0, 2.1.5).
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
         let mut chosen = Vec::with_capacity(categories.len());
         for name in categories {
@@ -83,6 +84,9 @@ impl Logger {
         if chosen.is_empty() {
             self.enabled = [on; N_CATEGORIES];
         } else {
+            if on {
+                self.enabled = [false; N_CATEGORIES];
+            }
             for i in chosen {
                 self.enabled[i] = on;
             }

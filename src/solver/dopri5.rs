@@ -195,9 +195,23 @@ impl<const N: usize> Dopri5<N> {
     /// Takes one accepted step towards `t_limit`, landing on it exactly when
     /// it is within reach. Returns the size of the step taken.
     pub fn step(&mut self, sys: &impl Rhs<N>, t_limit: f64) -> Result<f64, SolverError> {
+        self.step_probed(sys, t_limit, |_| false).map(|(h, _)| h)
+    }
+
+    /// Like [`Dopri5::step`], but a trial whose error is too large and whose
+    /// end state makes `probe` true is handed back as it is (flag `true`),
+    /// with its dense output, instead of being retried smaller: the caller
+    /// knows something inside it (an event) that explains the error, and will
+    /// undo the step after using its dense output to find the event.
+    pub fn step_probed(
+        &mut self,
+        sys: &impl Rhs<N>,
+        t_limit: f64,
+        probe: impl Fn(&[f64; N]) -> bool,
+    ) -> Result<(f64, bool), SolverError> {
         let span = t_limit - self.t;
         if span <= 0.0 {
-            return Ok(0.0);
+            return Ok((0.0, false));
         }
         self.ensure_f(sys);
         if self.h <= 0.0 || !self.h.is_finite() {
@@ -233,7 +247,7 @@ impl<const N: usize> Dopri5<N> {
                 } else {
                     h_next
                 };
-                return Ok(h);
+                return Ok((h, false));
             }
             if !err.is_finite() {
                 self.counters.rejected += 1;
@@ -242,6 +256,15 @@ impl<const N: usize> Dopri5<N> {
                     return Err(SolverError::NonFinite { t: self.t });
                 }
                 continue;
+            }
+            if probe(&self.y_new) {
+                self.store_dense(h);
+                self.t = if lands { t_limit } else { self.t + h };
+                self.y = self.y_new;
+                self.f = self.k[6];
+                self.counters.accepted += 1;
+                self.h = h;
+                return Ok((h, true));
             }
             self.counters.rejected += 1;
             let fac11 = err.powf(EXPO1);
@@ -274,14 +297,14 @@ impl<const N: usize> Dopri5<N> {
         }
         sys.rhs(t + C5 * h, &yt, k5);
         for i in 0..N {
-            yt[i] = y[i]
-                + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         sys.rhs(t + h, &yt, k6);
         let y_new = &mut self.y_new;
         for i in 0..N {
-            y_new[i] = y[i]
-                + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         sys.rhs(t + h, y_new, k7);
         self.counters.nfev += 6;
@@ -291,8 +314,7 @@ impl<const N: usize> Dopri5<N> {
             finite &= y_new[i].is_finite();
             if self.err_weight[i] > 0.0 {
                 let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                        + E7 * k7[i]);
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
                 let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
                 err = err.max((e / sc).abs());
             }

@@ -201,26 +201,26 @@ pub fn linearise(p: &CarParams) -> Linear {
     for j in 0..4 {
         let (kj, cj) = (cs[j].k_lin, cs[j].c_lin);
         // m_s Z_s'' = -sum P_j
-        k.row_mut(ZS).axpy(kj, &g[j].transpose(), 1.0);
-        c.row_mut(ZS).axpy(cj, &g[j].transpose(), 1.0);
+        add_row(&mut k, ZS, kj, &g[j]);
+        add_row(&mut c, ZS, cj, &g[j]);
         // I_phi phi'' = -(s/2) sum rho_j P_j + M
         let lr = cs[j].rho * p.s / 2.0;
-        k.row_mut(PH).axpy(lr * kj, &g[j].transpose(), 1.0);
-        c.row_mut(PH).axpy(lr * cj, &g[j].transpose(), 1.0);
+        add_row(&mut k, PH, lr * kj, &g[j]);
+        add_row(&mut c, PH, lr * cj, &g[j]);
         // I_theta theta'' = -sum lambda_j P_j
-        k.row_mut(TH).axpy(cs[j].lambda * kj, &g[j].transpose(), 1.0);
-        c.row_mut(TH).axpy(cs[j].lambda * cj, &g[j].transpose(), 1.0);
+        add_row(&mut k, TH, cs[j].lambda * kj, &g[j]);
+        add_row(&mut c, TH, cs[j].lambda * cj, &g[j]);
         // m_u Z_u'' = P_j - k_t (Z_u - road) + B_j
-        k.row_mut(ZU + j).axpy(-kj, &g[j].transpose(), 1.0);
-        c.row_mut(ZU + j).axpy(-cj, &g[j].transpose(), 1.0);
+        add_row(&mut k, ZU + j, -kj, &g[j]);
+        add_row(&mut c, ZU + j, -cj, &g[j]);
         k[(ZU + j, ZU + j)] += cs[j].k_tire;
         r[(ZU + j, j)] = cs[j].k_tire;
     }
     // -M = k_bar h.q in the roll row
-    k.row_mut(PH).axpy(kb, &h.transpose(), 1.0);
+    add_row(&mut k, PH, kb, &h);
     // B_fl = -M/s = (k_bar/s) h.q, B_fr = +M/s = -(k_bar/s) h.q
-    k.row_mut(ZU).axpy(-kb / p.s, &h.transpose(), 1.0);
-    k.row_mut(ZU + 1).axpy(kb / p.s, &h.transpose(), 1.0);
+    add_row(&mut k, ZU, -kb / p.s, &h);
+    add_row(&mut k, ZU + 1, kb / p.s, &h);
     let mass = [
         p.m_s,
         p.i_phi,
@@ -231,6 +231,13 @@ pub fn linearise(p: &CarParams) -> Linear {
         p.m_u_rear,
     ];
     Linear { mass, k, c, r }
+}
+
+/// m[row, :] += scale * v^T
+fn add_row(m: &mut Mat7, row: usize, scale: f64, v: &SVector<f64, 7>) {
+    for col in 0..7 {
+        m[(row, col)] += scale * v[col];
+    }
 }
 
 impl Linear {

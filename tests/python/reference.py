@@ -218,6 +218,26 @@ def _table_segments(table, t_end, name):
     return merged
 
 
+def _table_at(table, t):
+    """Right-continuous value of a road / actuator table (see _table_segments) at times t: (4, n)."""
+    t = np.asarray(t, dtype=float)
+    if table is None:
+        return np.zeros((4, t.size))
+    if isinstance(table, dict):
+        tt, vv, dd = table["time"], table["values"], table.get("derivatives")
+    elif isinstance(table, (tuple, list)) and len(table) in (2, 3) and np.ndim(table[0]) == 1 \
+            and np.ndim(table[1]) == 2:
+        tt, vv, dd = table[0], table[1], (table[2] if len(table) == 3 else None)
+    else:
+        c = np.broadcast_to(np.asarray(table, dtype=float), (4,))
+        return np.repeat(c[:, None], t.size, axis=1)
+    tt = np.asarray(tt, dtype=float)
+    vv = np.asarray(vv, dtype=float)
+    dd = np.zeros_like(vv) if dd is None else np.asarray(dd, dtype=float)
+    i = np.clip(np.searchsorted(tt, t, side="right") - 1, 0, len(tt) - 1)
+    return (vv[i] + dd[i] * (t - tt[i])[:, None]).T.copy()
+
+
 def _combine(segs_a, segs_b, extra_breaks):
     """Common refinement of two segment lists plus extra break points."""
     cuts = sorted({s[0] for s in segs_a} | {s[0] for s in segs_b}
@@ -305,19 +325,59 @@ class _Model:
         return a_zs, a_ph, a_th, a_u, M, Ft, u_l
 
     def make_rhs(self, t0, road0, droad, fa0, dfa, quad_on):
-        forces = self.forces
+        """Right-hand side for one segment (road and actuator forces constant or
+        linear in t): the same equations as :meth:`forces`, unrolled for speed
+        (test_reference checks that both agree)."""
+        sqrt, copysign, sin, cos = math.sqrt, math.copysign, math.sin, math.cos
+        m_s, I_phi, I_theta, hs, s, k_bar = self.m_s, self.I_phi, self.I_theta, self.hs, self.s, self.k_bar
+        lf, _, lr, _ = self.lam
+        mu1, mu2, mu3, mu4 = self.m_u
+        kl1, kl2, kl3, kl4 = self.k_lin
+        kn1, kn2, kn3, kn4 = self.k_nl
+        cl1, cl2, cl3, cl4 = self.c_lin
+        cn1, cn2, cn3, cn4 = self.c_nl
+        ca1, ca2, ca3, ca4 = self.c_asym
+        kt1, kt2, kt3, kt4 = self.k_tire
+        r1, r2, r3, r4 = road0
+        dr1, dr2, dr3, dr4 = droad
+        f1, f2, f3, f4 = fa0
+        df1, df2, df3, df4 = dfa
+        asarray = np.array
 
         def rhs(t, y):
-            y = y.tolist()
+            zs, ph, th, zu1, zu2, zu3, zu4, vs, vph, vth, vu1, vu2, vu3, vu4 = y.tolist()[:14]
             dt = t - t0
-            road = (road0[0] + droad[0] * dt, road0[1] + droad[1] * dt,
-                    road0[2] + droad[2] * dt, road0[3] + droad[3] * dt)
-            fa = (fa0[0] + dfa[0] * dt, fa0[1] + dfa[1] * dt,
-                  fa0[2] + dfa[2] * dt, fa0[3] + dfa[3] * dt)
-            a_zs, a_ph, a_th, a_u, _, _, _ = forces(y, road, fa)
-            return np.array((y[7], y[8], y[9], y[10], y[11], y[12], y[13],
-                             a_zs, a_ph, a_th, a_u[0], a_u[1], a_u[2], a_u[3],
-                             a_zs * a_zs if quad_on else 0.0))
+            sth, cth, sph, cph = sin(th), cos(th), sin(ph), cos(ph)
+            zf = zs + lf * sth
+            zr = zs + lr * sth
+            rs = hs * sph
+            vf = vs + lf * cth * vth
+            vr = vs + lr * cth * vth
+            rv = hs * cph * vph
+            u1 = zf + rs - zu1
+            u2 = zf - rs - zu2
+            u3 = zr + rs - zu3
+            u4 = zr - rs - zu4
+            w1 = vf + rv - vu1
+            w2 = vf - rv - vu2
+            w3 = vr + rv - vu3
+            w4 = vr - rv - vu4
+            a1, a2, a3, a4 = abs(w1), abs(w2), abs(w3), abs(w4)
+            P1 = kl1 * u1 + kn1 * u1 * u1 * u1 + cl1 * w1 - ca1 * a1 + cn1 * copysign(sqrt(a1), w1) - (f1 + df1 * dt)
+            P2 = kl2 * u2 + kn2 * u2 * u2 * u2 + cl2 * w2 - ca2 * a2 + cn2 * copysign(sqrt(a2), w2) - (f2 + df2 * dt)
+            P3 = kl3 * u3 + kn3 * u3 * u3 * u3 + cl3 * w3 - ca3 * a3 + cn3 * copysign(sqrt(a3), w3) - (f3 + df3 * dt)
+            P4 = kl4 * u4 + kn4 * u4 * u4 * u4 + cl4 * w4 - ca4 * a4 + cn4 * copysign(sqrt(a4), w4) - (f4 + df4 * dt)
+            M = -k_bar * (ph - (zu1 - zu2) / s)
+            a_zs = -(P1 + P2 + P3 + P4) / m_s
+            a_ph = (-hs * cph * (P1 - P2 + P3 - P4) + M) / I_phi
+            a_th = -cth * (lf * P1 + lf * P2 + lr * P3 + lr * P4) / I_theta
+            Ms = M / s
+            return asarray((vs, vph, vth, vu1, vu2, vu3, vu4, a_zs, a_ph, a_th,
+                            (P1 - kt1 * (zu1 - (r1 + dr1 * dt)) - Ms) / mu1,
+                            (P2 - kt2 * (zu2 - (r2 + dr2 * dt)) + Ms) / mu2,
+                            (P3 - kt3 * (zu3 - (r3 + dr3 * dt))) / mu3,
+                            (P4 - kt4 * (zu4 - (r4 + dr4 * dt))) / mu4,
+                            a_zs * a_zs if quad_on else 0.0))
         return rhs
 
 
@@ -408,7 +468,7 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
     y = np.concatenate([_initial_state(p, y0), [0.0]])
     nout = len(t_out)
     Yout = np.full((15, nout), np.nan)
-    road_out = np.zeros((4, nout))
+    road_out = np.zeros((4, nout))  # filled after the integration (right-continuous)
     fa_out = np.zeros((4, nout))
     stats_hist = np.zeros((8, nout))
     run_max = None  # running max over the window (7,)
@@ -416,18 +476,15 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
     n_steps = n_events = n_redo = 0
     first_hint: dict = {}
 
-    def emit_outputs(sol, t_lo, t_hi, seg, last_step_of_seg, quad_value_fn):
+    def emit_outputs(sol, t_lo, t_hi, last_step_of_seg):
         """Fill outputs with t_lo <= t_out <= t_hi (t_out < t_hi unless last)."""
         nonlocal iout
-        t0s, _, r0, dr, f0, df = seg
         while iout < nout and (t_out[iout] < t_hi or (last_step_of_seg and t_out[iout] <= t_hi)):
             if t_out[iout] < t_lo:  # cannot happen except rounding at a segment start
                 t_q = t_lo
             else:
                 t_q = t_out[iout]
             Yout[:, iout] = sol(t_q)
-            road_out[:, iout] = [r0[j] + dr[j] * (t_q - t0s) for j in range(4)]
-            fa_out[:, iout] = [f0[j] + df[j] * (t_q - t0s) for j in range(4)]
             if t_q >= ts_start:
                 lo = max(t_lo, ts_start)
                 m = _interval_max(sol, lo, t_q)
@@ -494,13 +551,13 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
                                     raise RuntimeError(f"reference redo failed at t={ta}")
                                 n_steps += 1
                                 sol_s = sub.dense_output()
-                                emit_outputs(sol_s, ta, sub.t, seg, False, None)
+                                emit_outputs(sol_s, ta, sub.t, False)
                                 if sub.t >= ts_start and ta >= ts_start:
                                     m = _interval_max(sol_s, ta, sub.t)
                                     run_max = m if run_max is None else np.maximum(run_max, m)
                             y = sub.y.copy()
                         else:
-                            emit_outputs(sol, t_old, t_ev, seg, False, None)
+                            emit_outputs(sol, t_old, t_ev, False)
                             if t_ev >= ts_start and t_old >= ts_start:
                                 m = _interval_max(sol, t_old, t_ev)
                                 run_max = m if run_max is None else np.maximum(run_max, m)
@@ -522,7 +579,7 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
                 # accepted step [t_old, solver.t]
                 last = solver.status == "finished"
                 sol = solver.dense_output()
-                emit_outputs(sol, t_old, solver.t, seg, last and t1 >= t_end, None)
+                emit_outputs(sol, t_old, solver.t, last and t1 >= t_end)
                 if solver.t >= ts_start and t_old >= ts_start:
                     m = _interval_max(sol, t_old, solver.t)
                     run_max = m if run_max is None else np.maximum(run_max, m)
@@ -541,6 +598,15 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
         iout = nout
 
     # ---- assemble results -----------------------------------------------
+    # the road (and actuator force) at each output time is right-continuous: an
+    # edge or table row exactly at t_end also counts (the integration never
+    # needs it, the outputs at t_end do)
+    if nout:
+        if int(p["road_mode"]) == 1:
+            road_out = square_road_value(p, t_out).T.copy()
+        else:
+            road_out = _table_at(road, t_out)
+        fa_out = _table_at(f_act, t_out)
     res: dict = {"time": t_out.copy()}
     for i, n in enumerate(STATES):
         res[n] = Yout[i].copy()

@@ -162,7 +162,7 @@ def test_default_derived_outputs(fmu_default, ref_default):
     assert not bad, "; ".join(bad)
 
 
-@pytest.mark.parametrize("tol", [1e-4, 1e-8])
+@pytest.mark.parametrize("tol", [1e-4, 1e-8, 1e-9])
 def test_tolerance_means_what_it_says(fmu_unzipped, model_description, ref_default, tol):
     """SPEC 3: at tolerance tol the max abs position error is at most 10 * tol."""
     res = run_fmu(fmu_unzipped, model_description, tol=tol)
@@ -177,6 +177,30 @@ def test_one_large_step_statistics(fmu_unzipped, model_description, ref_default)
     for n in POSITIONS:
         e = abs(float(res[n][-1]) - ref_default["final_state"][n])
         assert e <= 1e-5, f"{n} at t=20 after one doStep: error {e:.3e}"
+
+
+def test_road_edges_on_communication_points(fmu_unzipped, model_description, reference_run):
+    """f = 8 Hz and a step of 2**-10 s: every road edge (n/16 s) falls exactly on a
+    communication point. Road and tire force outputs there take the value after
+    the edge (SPEC 1.6, last line); positions stay within 10 * tol."""
+    h = 2.0 ** -10
+    t_end = 2.0
+    sv = {"road_f": 8.0, "road_alpha": 90.0, "road_beta": 180.0, "stats_t_start": 1.0}
+    res = run_fmu(fmu_unzipped, model_description, stop_time=t_end, output_interval=h,
+                  start_values=sv)
+    t_out = np.arange(int(round(t_end / h)) + 1) * h
+    ref = reference_run(params=sv, t_end=t_end, t_out=t_out)
+    assert np.array_equal(res["time"], t_out)
+    on_edge = np.isin(t_out, R.square_road_edges(sv, t_end))
+    assert on_edge.sum() >= 60  # fl=rl edges at n/16 s, fr=rr edges half-way between
+    for c in CORNERS:
+        bad = np.nonzero(res["road_" + c] != ref["road_" + c])[0]
+        assert bad.size == 0, (f"road_{c} differs at t={res['time'][bad[:4]]} "
+                               f"(fmu {res['road_' + c][bad[:4]]}, ref {ref['road_' + c][bad[:4]]})")
+        e = np.abs(res["f_tire_" + c] - ref["f_tire_" + c])
+        k = int(np.argmax(e))
+        assert e[k] <= 10.0, f"f_tire_{c}: {e[k]:.3g} N off at t={t_out[k]} (edge: {on_edge[k]})"
+    assert_positions_close(res, ref, 1e-5, "edges on communication points, tol 1e-6")
 
 
 # ---------------------------------------------------------------------------
@@ -344,7 +368,23 @@ def assert_same_run(res, nat, what):
             k = int(np.argmax(np.abs(nat[n] - res[n])))
             bad.append(f"{n}: max diff {d:.3e} (scale {scale:.3e}) first at t={res['time'][k]:.3f}")
     print(f"{what}: FMPy vs native max |diff|: " + ", ".join(lines))
-    assert not bad, f"{what}: FMPy and native runs differ: " + "; ".join(bad)
+    assert not bad, f"{what}: FMPy and native runs differ: " + "; ".join(bad) + stale_fmu_hint()
+
+
+def stale_fmu_hint():
+    """A note for failure messages when the FMU is older than the Rust sources
+    (the native runner is rebuilt by cargo, the FMU only by `cargo xtask bundle`)."""
+    from conftest import FMU_PATH, REPO_ROOT
+    try:
+        fmu_t = FMU_PATH.stat().st_mtime
+        newest = max((p for d in ("src", "modelDescription", "fmu_build", "examples")
+                      for p in (REPO_ROOT / d).rglob("*.rs")), key=lambda p: p.stat().st_mtime)
+    except (OSError, ValueError):
+        return ""
+    if newest.stat().st_mtime > fmu_t:
+        return (f" [NOTE: {FMU_PATH.relative_to(REPO_ROOT)} is older than "
+                f"{newest.relative_to(REPO_ROOT)}: rebuild it with `cargo xtask bundle`]")
+    return ""
 
 
 def test_native_runner_equals_fmpy_default(repo_root, tmp_path, fmu_default):

@@ -302,3 +302,27 @@ def test_actuator_force_pushes_body_up_and_wheel_down():
                    t_out=np.linspace(0, 0.05, 6))
     assert r["a_z_s"][0] == pytest.approx(400.0 / 1500.0, rel=1e-12)
     assert r["z_s"][-1] > 0 and r["z_u_fl"][-1] < 0
+
+
+def test_unrolled_rhs_equals_force_laws():
+    """make_rhs (the fast integrator form) and forces (the SPEC-1.2 form, used
+    for the outputs) agree at random states, parameters, roads and forces."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        p = dict(R.DEFAULTS)
+        for k in ("m_s", "I_phi", "I_theta", "k_lin_front", "k_nl_rear", "c_nl_front", "k_tire_rear",
+                  "a", "b", "s", "sigma"):
+            p[k] *= rng.uniform(0.5, 2.0)
+        m = R._Model(p)
+        y = np.concatenate([rng.normal(0, 0.05, 7), rng.normal(0, 1.0, 7), [0.0]])
+        road = tuple(rng.normal(0, 0.05, 4))
+        droad = tuple(rng.normal(0, 1.0, 4))
+        fa = tuple(rng.normal(0, 300.0, 4))
+        dfa = tuple(rng.normal(0, 100.0, 4))
+        t0, t = 1.0, 1.0 + rng.uniform(0, 0.01)
+        f = m.make_rhs(t0, road, droad, fa, dfa, True)(t, y)
+        rd = [road[j] + droad[j] * (t - t0) for j in range(4)]
+        fd = [fa[j] + dfa[j] * (t - t0) for j in range(4)]
+        a_zs, a_ph, a_th, a_u, _, _, _ = m.forces(y.tolist(), rd, fd)
+        want = np.concatenate([y[7:14], [a_zs, a_ph, a_th], a_u, [a_zs ** 2]])
+        np.testing.assert_allclose(f, want, rtol=1e-12, atol=1e-9)

@@ -1,0 +1,245 @@
+"""One sweep point = one FMU run, on a worker that keeps its FMU instance.
+
+This module has no Dask dependency: ``run_chunk`` is the task that the Dask
+workers execute, and it is also what the serial mode and the tests call.
+
+A worker process extracts the FMU once (into a folder keyed by the FMU's
+SHA-256), instantiates one ``fmpy.fmi2.FMU2Slave`` per thread, and between
+points only calls ``fmi2Reset``.  One point is::
+
+    setupExperiment(tolerance, 0, stop_time) -> enterInitializationMode ->
+    setReal/Integer/Boolean(sigma, road_alpha, road_beta, overrides) ->
+    exitInitializationMode -> doStep(0, stop_time) -> getReal(statistics) ->
+    reset
+
+The per-process state lives in a module object stashed in ``sys.modules``
+(not in this module's globals) so that it survives even when this module is
+shipped to a remote cluster by value (cloudpickle), where each task would
+otherwise get a fresh copy of the globals.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+import types
+
+_STATE_MODULE = "_fullcar_paper_sweep_state"
+
+SWEPT = ("sigma", "road_alpha", "road_beta")
+COUNTERS = ("solver_nfev", "solver_steps")
+
+
+def _state():
+    st = sys.modules.get(_STATE_MODULE)
+    if st is None:
+        st = types.ModuleType(_STATE_MODULE)
+        st.lock = threading.Lock()
+        st.dirs = {}      # sha256 -> extracted folder
+        st.runners = {}   # (sha256, thread id) -> Runner
+        sys.modules[_STATE_MODULE] = st
+    return st
+
+
+def fmu_digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _extracted(fmu, sha: str) -> str:
+    """Folder holding the extracted FMU (extracted once per machine and FMU build)."""
+    st = _state()
+    with st.lock:
+        d = st.dirs.get(sha)
+        if d and os.path.isdir(d):
+            return d
+        final = os.path.join(tempfile.gettempdir(), f"fullcar_sweep_{sha[:20]}")
+        if not os.path.isfile(os.path.join(final, "modelDescription.xml")):
+            import io
+            import zipfile
+            tmp = tempfile.mkdtemp(prefix="fullcar_sweep_tmp_")
+            src = io.BytesIO(fmu) if isinstance(fmu, (bytes, bytearray)) else fmu
+            with zipfile.ZipFile(src) as z:
+                z.extractall(tmp)
+            try:
+                os.rename(tmp, final)
+            except OSError:          # another process got there first
+                shutil.rmtree(tmp, ignore_errors=True)
+        st.dirs[sha] = final
+        return final
+
+
+class Runner:
+    """One FMU2Slave instance, reused across points through fmi2Reset."""
+
+    def __init__(self, unzip_dir: str, instance_name: str = "sweep"):
+        from fmpy import read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.md = read_model_description(unzip_dir)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip_dir,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier,
+                               instanceName=instance_name)
+        self.messages = []
+        self.callbacks = _capturing_callbacks(self.messages)
+        self.slave.instantiate(callbacks=self.callbacks, loggingOn=False)
+        self._prepared = None
+
+    def vr(self, name: str) -> int:
+        try:
+            return self.vars[name].valueReference
+        except KeyError:
+            raise KeyError(f"the FMU has no variable named {name!r}") from None
+
+    def _prepare(self, cfg: dict):
+        key = (tuple(sorted(cfg["overrides"].items())), tuple(cfg["stats"]))
+        if self._prepared and self._prepared[0] == key:
+            return self._prepared[1]
+        real, integer, boolean = [], [], []
+        for name, value in cfg["overrides"].items():
+            v = self.vars.get(name)
+            if v is None:
+                raise KeyError(f"--set {name}: the FMU has no variable named {name!r}")
+            if v.causality not in ("parameter", "input"):
+                raise ValueError(f"--set {name}: {name} is a {v.causality}, not a parameter")
+            if v.type == "Real":
+                real.append((v.valueReference, float(value)))
+            elif v.type in ("Integer", "Enumeration"):
+                integer.append((v.valueReference, int(value)))
+            elif v.type == "Boolean":
+                boolean.append((v.valueReference, bool(value)))
+            else:
+                raise ValueError(f"--set {name}: type {v.type} not supported")
+        swept = [self.vr(n) for n in SWEPT]
+        stats = [self.vr(n) for n in cfg["stats"]]
+        counters = [self.vr(n) for n in COUNTERS]
+        prep = (real, integer, boolean, swept, stats, counters)
+        self._prepared = (key, prep)
+        return prep
+
+    def run(self, cfg: dict, sigma: float, alpha: float, beta: float):
+        """One point: (list of statistics, [nfev, steps], wall seconds)."""
+        self.messages.clear()
+        real, integer, boolean, swept, stats, counters = self._prepare(cfg)
+        s = self.slave
+        t_stop = float(cfg["stop_time"])
+        t0 = time.perf_counter()
+        s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
+        s.enterInitializationMode()
+        if real:
+            s.setReal([vr for vr, _ in real], [x for _, x in real])
+        if integer:
+            s.setInteger([vr for vr, _ in integer], [x for _, x in integer])
+        if boolean:
+            s.setBoolean([vr for vr, _ in boolean], [x for _, x in boolean])
+        s.setReal(swept, [float(sigma), float(alpha), float(beta)])
+        s.exitInitializationMode()
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_stop)
+        values = s.getReal(stats)
+        count = s.getInteger(counters)
+        wall = time.perf_counter() - t0
+        s.reset()
+        return values, count, wall
+
+    def close(self):
+        try:
+            self.slave.terminate()
+        except Exception:
+            pass
+        try:
+            self.slave.freeInstance()
+        except Exception:
+            pass
+
+
+def _capturing_callbacks(sink: list):
+    """fmi2CallbackFunctions whose logger appends "[STATUS] message" to sink
+    (FMPy's native proxy formats the variadic arguments first)."""
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy import calloc, free
+    from ctypes import byref
+
+    labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+    def logger(env, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        sink.append(f"[{labels[status] if 0 <= status < 6 else status}] {text}")
+        del sink[:-20]
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(cb))
+    except Exception:   # noqa: BLE001 - without the proxy the raw format string is logged
+        pass
+    return cb
+
+
+def _runner(fmu, sha: str) -> Runner:
+    st = _state()
+    key = (sha, threading.get_ident())
+    r = st.runners.get(key)
+    if r is None:
+        d = _extracted(fmu, sha)
+        r = Runner(d, instance_name=f"sweep{len(st.runners)}")
+        st.runners[key] = r
+    return r
+
+
+def _drop_runner(sha: str):
+    st = _state()
+    r = st.runners.pop((sha, threading.get_ident()), None)
+    if r is not None:
+        r.close()
+
+
+def run_chunk(fmu, sha: str, cfg: dict, points):
+    """Run ``points`` [(sigma, alpha, beta), ...] and return one dict per point.
+
+    ``fmu`` is the FMU's bytes (what the Dask client scatters to the workers)
+    or a path to the .fmu; ``sha`` its SHA-256 (keys the extraction and the
+    instances).  ``cfg``: tolerance, stop_time, overrides {name: value}, stats
+    [names].  A point whose FMU call fails gets status "error" and a message;
+    the instance is then rebuilt for the next point.
+    """
+    import socket
+    host = f"{socket.gethostname()}:{os.getpid()}"
+    rows = []
+    for sigma, alpha, beta in points:
+        row = {"sigma": float(sigma), "alpha": float(alpha), "beta": float(beta)}
+        try:
+            r = _runner(fmu, sha)
+            values, count, wall = r.run(cfg, sigma, alpha, beta)
+            row.update(zip(cfg["stats"], values))
+            row.update(zip(COUNTERS, count))
+            row["fmu_ms"] = wall * 1e3
+            row["status"] = "ok"
+            row["message"] = ""
+        except Exception as e:   # noqa: BLE001 - one bad point must not end the sweep
+            r = _state().runners.get((sha, threading.get_ident()))
+            log = " | ".join(r.messages[-3:]) if r is not None else ""
+            _drop_runner(sha)
+            row.update({n: float("nan") for n in cfg["stats"]})
+            row["status"] = "error"
+            row["message"] = f"{type(e).__name__}: {e}" + (f" | FMU log: {log}" if log else "")
+            if isinstance(e, (KeyError, ValueError)) and "--set" in str(e):
+                raise
+        row["worker"] = host
+        rows.append(row)
+    return rows
+
+
+def release():
+    """Free every instance of this process (tests and serial mode)."""
+    st = _state()
+    for key in list(st.runners):
+        st.runners.pop(key).close()
