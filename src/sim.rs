@@ -246,6 +246,15 @@ pub struct Sim {
     /// first r-steps accepted before and after the last reversal (0: none yet)
     h_pre: f64,
     h_post: f64,
+    /// the current time and state, which the solver may have passed
+    t_now: f64,
+    x_now: [f64; NY],
+    /// road heights during the solver's last step
+    road_seg: [f64; 4],
+    /// statistics are taken up to this time
+    tracked_to: f64,
+    /// the inputs changed at the current time: land on the next point
+    inputs_changed: bool,
     started: bool,
 }
 
@@ -265,6 +274,11 @@ impl Sim {
             edge_pending: false,
             h_pre: 0.0,
             h_post: 0.0,
+            t_now: 0.0,
+            x_now: [0.0; NY],
+            road_seg: [0.0; 4],
+            tracked_to: 0.0,
+            inputs_changed: false,
             started: false,
             inputs: Inputs::default(),
             cfg,
@@ -294,6 +308,11 @@ impl Sim {
         self.edge_pending = false;
         self.h_pre = 0.0;
         self.h_post = 0.0;
+        self.t_now = t0;
+        self.x_now = y;
+        self.tracked_to = t0;
+        self.inputs_changed = false;
+        self.road_seg = self.solver_road();
         self.started = true;
         if t0 >= self.cfg.stats_t_start {
             self.open_window();
@@ -307,20 +326,24 @@ impl Sim {
         self.started
     }
 
+    /// Current time (the last communication point).
     pub fn t(&self) -> f64 {
-        self.ode.t
+        self.t_now
     }
 
-    /// Mechanical state (positions, then velocities).
+    /// Mechanical state at the current time (positions, then velocities).
     pub fn x(&self) -> &[f64] {
-        &self.ode.y[..NX]
+        &self.x_now[..NX]
     }
 
     pub fn stats(&self) -> Stats {
+        let span = self.t_now - self.cfg.stats_t_start;
+        if !self.stats.open || span < 0.0 {
+            return Stats::default();
+        }
         let mut s = self.stats;
-        let span = self.ode.t - self.cfg.stats_t_start;
-        s.a_z_s_rms = if s.open && span > 0.0 {
-            (self.ode.y[Q] / span).max(0.0).sqrt()
+        s.a_z_s_rms = if span > 0.0 {
+            (self.x_now[Q] / span).max(0.0).sqrt()
         } else {
             0.0
         };
@@ -338,21 +361,24 @@ impl Sim {
     /// step size, and its FSAL stage too if nothing changed.
     pub fn set_inputs(&mut self, inputs: Inputs) {
         if inputs != self.inputs {
+            self.rewind();
             self.ode.invalidate_rhs();
+            self.inputs_changed = true;
         }
         self.inputs = inputs;
     }
 
-    /// Road heights now (after the jump, at an edge).
+    /// Road heights at the current time (after the jump, at an edge).
     pub fn road_now(&self) -> [f64; 4] {
-        match &self.edges {
-            Some(e) => e.heights(&self.cfg.wave),
-            None => self.inputs.road.map(|r| r.at(self.ode.t)),
+        if self.ode.t > self.t_now {
+            // inside the solver's last step: the road of that step
+            return self.road_seg;
         }
+        self.solver_road()
     }
 
     fn f_act_now(&self) -> [f64; 4] {
-        self.inputs.f_act.map(|r| r.at(self.ode.t))
+        self.inputs.f_act.map(|r| r.at(self.t_now))
     }
 
     /// Forces and accelerations at the current state (for outputs).
@@ -408,7 +434,7 @@ impl Sim {
 
     fn first_reversal_now(&self) -> Option<(f64, [bool; 4])> {
         let mut du = [0.0; 4];
-        self.car.deflection_rates(self.x(), &mut du);
+        self.car.deflection_rates(&self.ode.y[..NX], &mut du);
         self.first_reversal(&du)
     }
 
@@ -426,7 +452,7 @@ impl Sim {
 
     fn du_signs(&self) -> [bool; 4] {
         let mut du = [0.0; 4];
-        self.car.deflection_rates(self.x(), &mut du);
+        self.car.deflection_rates(&self.ode.y[..NX], &mut du);
         du.map(|v| v >= 0.0)
     }
 
@@ -452,10 +478,29 @@ impl Sim {
         t
     }
 
-    /// Integrates to exactly `t_end`.
+    /// Integrates to `t_end` and makes it the current time.
+    ///
+    /// With the square-wave road and inputs that did not just change, the
+    /// solver takes its own steps (stopping only on road edges, the window
+    /// start and damper reversals) and a communication point inside a step is
+    /// read from the dense output: a master's 1 ms grid then costs no extra
+    /// steps. Otherwise the solver lands on `t_end`. Statistics are taken
+    /// exactly up to `t_end` either way.
     pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
+        if t_end <= self.t_now {
+            return Ok(());
+        }
+        let look_ahead =
+            self.cfg.method() == Method::Dopri5 && self.edges.is_some() && !self.inputs_changed;
+        self.inputs_changed = false;
         let mut steps = 0u64;
-        while self.ode.t < t_end {
+        loop {
+            if self.ode.t >= t_end {
+                self.track_to(t_end);
+                self.commit(t_end);
+                return Ok(());
+            }
+            self.track_to(self.ode.t);
             steps += 1;
             if steps > MAX_STEPS_PER_ADVANCE {
                 return Err(SimError::TooManySteps {
@@ -464,16 +509,65 @@ impl Sim {
                 });
             }
             let brk = self.next_break();
-            let limit = t_end.min(brk);
+            let limit = if look_ahead { brk } else { t_end.min(brk) };
+            self.road_seg = self.solver_road();
             match self.cfg.method() {
-                Method::Dopri5 => self.dopri_step(limit)?,
+                Method::Dopri5 => self.dopri_step(limit, t_end)?,
                 Method::Rk4 => self.rk4_step(limit)?,
             }
+            self.track_to(self.ode.t.min(t_end));
             if self.ode.t >= brk {
                 self.cross_break(brk);
             }
         }
-        Ok(())
+    }
+
+    /// Statistics over [tracked_to, b] within the last t-step of the solver.
+    fn track_to(&mut self, b: f64) {
+        if b > self.tracked_to {
+            let (_, h) = self.ode.last_step();
+            if self.stats.open && h > 0.0 {
+                track_max_between(&mut self.stats.max, &self.ode, self.tracked_to, b);
+            }
+            self.tracked_to = b;
+        }
+    }
+
+    /// Makes `t` (within the last solver step) the current time.
+    fn commit(&mut self, t: f64) {
+        self.t_now = t;
+        self.x_now = if self.ode.t == t {
+            self.ode.y
+        } else {
+            self.ode.dense(t)
+        };
+    }
+
+    /// Road heights the solver is using now.
+    fn solver_road(&self) -> [f64; 4] {
+        match &self.edges {
+            Some(e) => e.heights(&self.cfg.wave),
+            None => self.inputs.road.map(|r| r.at(self.ode.t)),
+        }
+    }
+
+    /// Back to the current time when the solver has looked ahead and the
+    /// inputs have changed since.
+    fn rewind(&mut self) {
+        if self.ode.t == self.t_now {
+            return;
+        }
+        let t = self.t_now;
+        self.ode.reset(t, self.x_now);
+        self.tracked_to = t;
+        if self.edges.is_some() {
+            self.edges = Some(EdgeTracker::new(&self.cfg.wave, t));
+        }
+        if self.stats.open && t < self.cfg.stats_t_start {
+            self.stats = Stats::default();
+        }
+        self.du_sign = self.du_signs();
+        self.du_skip = [false; 4];
     }
 
     fn cross_break(&mut self, brk: f64) {
@@ -495,7 +589,7 @@ impl Sim {
         }
     }
 
-    fn dopri_step(&mut self, limit: f64) -> Result<(), SimError> {
+    fn dopri_step(&mut self, limit: f64, t_end: f64) -> Result<(), SimError> {
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
         let probe = self.cfg.damper_events && self.cfg.sqrt_substitution;
@@ -513,14 +607,25 @@ impl Sim {
         let mut fresh = [false; 4];
         if self.cfg.damper_events {
             let mut du = [0.0; 4];
-            self.car.deflection_rates(self.x(), &mut du);
+            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
             if let Some((t_root, corners)) = self.first_reversal(&du) {
                 let (_, h_tentative) = self.ode.last_step();
                 self.ode.undo_last_step();
+                if t_root > t_end {
+                    // past the communication point: stop there first, and
+                    // meet the reversal in the next call
+                    self.ode.h = t_end - t0;
+                    self.solver_step(t_end)?;
+                    self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+                    self.update_du_signs(fresh, &du);
+                    return Ok(());
+                }
                 if self.cfg.sqrt_substitution {
+                    let limit = limit.min(t_end);
                     fresh = self.cross_reversal(t_root, corners, h_tentative, limit)?;
+                    self.tracked_to = self.ode.t;
                     self.ode.h = h_proposal;
-                    self.car.deflection_rates(self.x(), &mut du);
+                    self.car.deflection_rates(&self.ode.y[..NX], &mut du);
                     self.update_du_signs(fresh, &du);
                     return Ok(());
                 }
@@ -531,14 +636,12 @@ impl Sim {
                     fresh = corners;
                     self.ode.h = self.ode.h.max(h_proposal);
                 }
-                self.car.deflection_rates(self.x(), &mut du);
+                self.car.deflection_rates(&self.ode.y[..NX], &mut du);
             }
             self.update_du_signs(fresh, &du);
         }
-        // an accepted DOPRI5 step is finite (a non-finite trial counts as rejected)
-        if self.stats.open {
-            track_max(&mut self.stats.max, &self.ode);
-        }
+        // an accepted DOPRI5 step is finite (a non-finite trial counts as
+        // rejected); its statistics are taken by `advance` up to the point it commits
         Ok(())
     }
 
@@ -784,6 +887,7 @@ impl Sim {
         if self.stats.open {
             self.update_max_hermite(&y0, h);
         }
+        self.tracked_to = t1;
         Ok(())
     }
 
@@ -835,6 +939,22 @@ fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
         if (v0 > 0.0) != (v1 > 0.0) && h > 0.0 {
             let g = |t: f64| ode.dense_component(i + VEL, t);
             let root = find_root(&g, t0, t0 + h, v1 > 0.0);
+            m = m.max(ode.dense_component(i, root).abs());
+        }
+        max[k] = m;
+    }
+}
+
+/// Maxima over [a, b] inside the last t-step of `ode`: the value at b and
+/// any extremum inside where the dense velocity changes sign.
+fn track_max_between(max: &mut [f64; N_MAX], ode: &Dopri5<NY>, a: f64, b: f64) {
+    for (k, &i) in MAX_INDEX.iter().enumerate() {
+        let mut m = max[k].max(ode.dense_component(i, b).abs());
+        let v0 = ode.dense_component(i + VEL, a);
+        let v1 = ode.dense_component(i + VEL, b);
+        if (v0 > 0.0) != (v1 > 0.0) {
+            let g = |t: f64| ode.dense_component(i + VEL, t);
+            let root = find_root(&g, a, b, v1 > 0.0);
             m = m.max(ode.dense_component(i, root).abs());
         }
         max[k] = m;

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import sys
@@ -131,7 +132,7 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
             else:
                 n_workers = workers or default_workers()
                 cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs="error")
+                                       dashboard_address=None, silence_logs=logging.ERROR)
                 client = Client(cluster)
                 where = f"LocalCluster ({n_workers} workers x 1 thread)"
             t_ready = time.perf_counter()

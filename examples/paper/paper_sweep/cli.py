@@ -1,0 +1,267 @@
+"""Command line of the paper sweep tool (examples/paper/sweep.py)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import STATS
+from . import engine as E
+
+ROOT = Path(__file__).resolve().parents[3]
+DEFAULT_FMU = ROOT / "target" / "fmu" / "FullCar.fmu"
+DEFAULT_OUT = ROOT / "out" / "paper"
+
+PAPER_SIGMAS = [0.0, 0.5, 1.0, 1.5, 2.0]
+# figure 2: sigma from 0 to 200 % in steps of 5 %, at the paper's (alpha, beta)
+# = (0, 180) and, for contrast, at two phases where the bar can act
+FIG2_SIGMAS = [round(0.05 * k, 2) for k in range(41)]
+FIG2_PHASES = [(0.0, 180.0), (90.0, 180.0), (180.0, 180.0)]
+
+
+def floats(text):
+    try:
+        return [float(x) for x in text.replace(" ", "").split(",") if x != ""]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}")
+
+
+def names(text):
+    out = [x for x in text.replace(" ", "").split(",") if x]
+    if not out:
+        raise argparse.ArgumentTypeError("empty list")
+    return out
+
+
+def assignment(text):
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    k, v = text.split("=", 1)
+    k = k.strip()
+    v = v.strip()
+    if v.lower() in ("true", "false"):
+        return k, v.lower() == "true"
+    try:
+        return k, int(v) if v.lstrip("+-").isdigit() else float(v)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{k}: {v!r} is not a number or true/false")
+
+
+def _common(p, stats=True):
+    p.add_argument("--fmu", default=str(DEFAULT_FMU), help="the FMU (default target/fmu/FullCar.fmu)")
+    p.add_argument("--tolerance", type=float, default=1e-6,
+                   help="solver tolerance passed to fmi2SetupExperiment (default 1e-6)")
+    p.add_argument("--stop-time", type=float, default=20.0, help="run length in s (default 20)")
+    p.add_argument("--set", dest="overrides", type=assignment, action="append", default=[],
+                   metavar="NAME=VALUE",
+                   help="parameter override for every point, e.g. --set stats_t_start=15 "
+                        "--set k_bar_ref=3e5 (repeatable)")
+    if stats:
+        p.add_argument("--stats", type=names, default=list(STATS),
+                       help="statistics outputs to collect (default: all eight: %s)" % ",".join(STATS))
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="use this running Dask cluster as it is (default: start a LocalCluster "
+                        "with one worker per core)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster workers (default: one per core)")
+    p.add_argument("--chunk", type=int, default=None, help="points per Dask task (default: auto)")
+    p.add_argument("--serial", action="store_true", help="no Dask: run in this process")
+    p.add_argument("--fresh", action="store_true",
+                   help="discard the results already in the output folder instead of resuming")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _grid_args(p):
+    p.add_argument("--sigma", type=floats, default=PAPER_SIGMAS,
+                   help="sigma values, comma separated (1 = 100 %%; default 0,0.5,1,1.5,2)")
+    p.add_argument("--alpha-step", type=float, default=10.0,
+                   help="alpha grid 0..360 deg in this step (default 10)")
+    p.add_argument("--beta-step", type=float, default=10.0,
+                   help="beta grid 0..360 deg in this step (default 10)")
+    p.add_argument("--alpha", type=floats, default=None, help="explicit alpha values in deg")
+    p.add_argument("--beta", type=floats, default=None, help="explicit beta values in deg")
+
+
+def parser():
+    ap = argparse.ArgumentParser(
+        prog="sweep.py",
+        description="Parameter sweeps of the FullCar FMU on FMPy + Dask, and the paper's "
+                    "figures 2-11 with a claim-by-claim report.")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    p = sub.add_parser("run", help="run a sweep grid (resumes: finished points are skipped)")
+    _grid_args(p)
+    _common(p)
+    p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
+
+    p = sub.add_parser("paper", help="the paper's sweep + figure-2 lines, then figures and report")
+    _common(p, stats=False)
+    p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
+
+    p = sub.add_parser("figures", help="PNG figures 2-11 from the results in --out")
+    p.add_argument("--out", default=str(DEFAULT_OUT))
+
+    p = sub.add_parser("report", help="report.md (claim by claim) from the results in --out")
+    p.add_argument("--out", default=str(DEFAULT_OUT))
+
+    p = sub.add_parser("bench", help="time the full 6845-run sweep (fresh) and print the rate")
+    _common(p, stats=False)
+    p.add_argument("--out", default=str(DEFAULT_OUT / "bench"),
+                   help="scratch folder for the benchmark's results (default out/paper/bench)")
+    p.add_argument("--json", default=str(DEFAULT_OUT / "bench.json"),
+                   help="where to write the timing (default out/paper/bench.json; read by report)")
+
+    p = sub.add_parser("cost", help="per-run cost of the FMU alone (one FMU2Slave, no Dask), "
+                                    "and the accuracy cost of looser tolerances")
+    p.add_argument("--fmu", default=str(DEFAULT_FMU))
+    p.add_argument("--tolerances", type=floats, default=[1e-6],
+                   help="tolerances to time (default 1e-6)")
+    p.add_argument("--points", type=int, default=60, help="sample of grid points (default 60)")
+    p.add_argument("--reference-tolerance", type=float, default=None,
+                   help="also compare the statistics with runs at this tolerance (e.g. 1e-9)")
+    p.add_argument("--stop-time", type=float, default=20.0)
+    p.add_argument("--json", default=str(DEFAULT_OUT / "cost.json"),
+                   help="where to write the result (default out/paper/cost.json; read by report)")
+    return ap
+
+
+def _check_fmu(path):
+    if not Path(path).is_file():
+        sys.exit(f"error: {path} not found; build it with `cargo xtask bundle`")
+
+
+def _check_overrides(fmu, overrides, stats=()):
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu))
+    v = {x.name: x for x in md.modelVariables}
+    for n in overrides:
+        if n not in v:
+            sys.exit(f"error: --set {n}: the FMU has no variable named {n!r}")
+        if v[n].causality != "parameter" or v[n].variability not in ("fixed", "tunable"):
+            sys.exit(f"error: --set {n}: {n} is not a settable parameter ({v[n].causality})")
+        if n in ("sigma", "road_alpha", "road_beta"):
+            sys.exit(f"error: --set {n}: {n} is swept; use the grid options")
+    for n in stats:
+        if n not in v or v[n].causality != "output" or v[n].type != "Real":
+            sys.exit(f"error: --stats {n}: not a Real output of the FMU")
+
+
+def _cfg(args, stats):
+    return {"tolerance": float(args.tolerance), "stop_time": float(args.stop_time),
+            "overrides": dict(args.overrides), "stats": list(stats)}
+
+
+def _run(args, points, stats, label):
+    _check_fmu(args.fmu)
+    _check_overrides(args.fmu, dict(args.overrides), stats)
+    s = E.run_points(points, _cfg(args, stats), args.out, args.fmu, scheduler=args.scheduler,
+                     workers=args.workers, chunk=args.chunk, fresh=args.fresh,
+                     serial=args.serial, quiet=args.quiet, label=label)
+    _print_summary(s)
+    return s
+
+
+def _print_summary(s):
+    if s["run"] == 0 and s["failed"] == 0:
+        print(f"{s['label']}: nothing to run ({s['skipped']} points already done)")
+        return
+    print(f"{s['label']}: {s['run']} runs ok, {s['failed']} failed, {s['skipped']} skipped; "
+          f"{s['workers']} workers; setup {s['setup_s']:.1f} s, sweep {s['sweep_s']:.1f} s, "
+          f"total {s['wall_s']:.1f} s; {s['rate']:.1f} runs/s; "
+          f"FMU {s['fmu_ms_mean']:.2f} ms/run on average" if s["run"] else
+          f"{s['label']}: {s['failed']} points failed")
+
+
+def paper_points():
+    main = E.grid(PAPER_SIGMAS, E.angles(10.0), E.angles(10.0))
+    lines = [p for a, b in FIG2_PHASES for p in E.grid(FIG2_SIGMAS, [a], [b])]
+    return main, lines
+
+
+def cmd_run(args):
+    alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
+    betas = args.beta if args.beta is not None else E.angles(args.beta_step)
+    _run(args, E.grid(args.sigma, alphas, betas), args.stats, "run")
+
+
+def cmd_paper(args):
+    main, lines = paper_points()
+    _run(args, main + lines, STATS, "paper")
+    out = Path(args.out)
+    from . import figures
+    for p in figures.make_all(out):
+        print(f"figure: {p}")
+    from . import report
+    print(f"report: {report.write(out)}")
+
+
+def cmd_figures(args):
+    from . import figures
+    for p in figures.make_all(Path(args.out)):
+        print(f"figure: {p}")
+
+
+def cmd_report(args):
+    from . import report
+    print(f"report: {report.write(Path(args.out))}")
+
+
+def cmd_bench(args):
+    import os
+    import platform
+    main, _ = paper_points()
+    _check_fmu(args.fmu)
+    t0 = time.perf_counter()
+    s = E.run_points(main, _cfg(args, STATS), args.out, args.fmu, scheduler=args.scheduler,
+                     workers=args.workers, chunk=args.chunk, fresh=True, serial=args.serial,
+                     quiet=args.quiet, label="bench")
+    wall = time.perf_counter() - t0
+    n = s["run"]
+    cpu_bound = s["fmu_cpu_s"] / s["workers"]
+    print()
+    print(f"bench: full paper sweep, {len(main)} runs of {args.stop_time:g} s at tolerance "
+          f"{args.tolerance:g} ({s['workers']} workers, {s['chunk']} points a task)")
+    print(f"bench: {n} ok, {s['failed']} failed")
+    print(f"bench: total wall time {wall:.1f} s (cluster start {s['setup_s']:.1f} s + "
+          f"sweep {s['sweep_s']:.1f} s)")
+    print(f"bench: {n / wall:.1f} runs/s overall, {s['rate']:.1f} runs/s during the sweep")
+    print(f"bench: FMU time {s['fmu_ms_mean']:.2f} ms/run (mean, measured inside the workers); "
+          f"{s['fmu_cpu_s']:.1f} s of FMU time in all = {cpu_bound:.1f} s on {s['workers']} "
+          f"workers if perfectly parallel: the FMU alone is {100 * cpu_bound / wall:.0f} % of "
+          f"the wall time")
+    verdict = "MET" if wall < 60 else "MISSED"
+    print(f"bench: target < 60 s: {verdict}")
+    rec = dict(s, total_wall_s=wall, overall_rate=n / wall, fmu_bound_s=cpu_bound,
+               target_s=60.0, met=wall < 60, cpus=os.cpu_count(), python=platform.python_version(),
+               command="sweep.py bench" + (f" --tolerance {args.tolerance:g}"
+                                            if args.tolerance != 1e-6 else ""),
+               when=time.strftime("%Y-%m-%d %H:%M:%S"))
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    runs = []
+    if Path(args.json).exists():
+        try:
+            runs = json.loads(Path(args.json).read_text())
+            runs = runs if isinstance(runs, list) else [runs]
+        except ValueError:
+            runs = []
+    runs.append(rec)
+    Path(args.json).write_text(json.dumps(runs, indent=2) + "\n")
+
+
+def cmd_cost(args):
+    from . import cost
+    _check_fmu(args.fmu)
+    res = cost.measure(args.fmu, args.tolerances, args.points, args.stop_time,
+                       args.reference_tolerance)
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
+     "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args)
+    return 0

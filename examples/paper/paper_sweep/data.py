@@ -1,0 +1,76 @@
+"""Results as arrays: maps over (alpha, beta), lines over beta or sigma."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .store import key, load_config, read_rows
+
+CORNERS = ["fl", "fr", "rl", "rr"]
+CORNER_NAMES = {"fl": "front left", "fr": "front right", "rl": "rear left", "rr": "rear right"}
+
+# statistic -> (scale to the plotted unit, unit, label)
+UNITS = {
+    "z_s_max": (1e3, "mm", "max |Z_s|"),
+    "phi_max": (180 / math.pi, "deg", "max |phi|"),
+    "theta_max": (180 / math.pi, "deg", "max |theta|"),
+    "a_z_s_rms": (1.0, "m/s²", "RMS of Z_s''"),
+    **{f"z_u_max_{c}": (1e3, "mm", f"max |Z_u,{c}|") for c in CORNERS},
+}
+
+
+class Results:
+    def __init__(self, folder):
+        folder = Path(folder)
+        self.folder = folder
+        self.config = load_config(folder)
+        self.rows = read_rows(folder / "results.csv", self.config["stats"])
+        self.by_key = {key(r["sigma"], r["alpha"], r["beta"]): r for r in self.rows}
+        self.stats = self.config["stats"]
+
+    def __len__(self):
+        return len(self.rows)
+
+    def get(self, stat, sigma, alpha, beta):
+        r = self.by_key.get(key(sigma, alpha, beta))
+        return math.nan if r is None else r.get(stat, math.nan)
+
+    def values(self, axis, **fixed):
+        """Sorted distinct values of axis (sigma/alpha/beta) among rows matching fixed."""
+        out = set()
+        for r in self.rows:
+            if all(abs(r[k] - v) < 1e-9 for k, v in fixed.items()):
+                out.add(r[axis])
+        return sorted(out)
+
+    def map(self, stat, sigma):
+        """(alphas, betas, Z) with Z[i_beta, i_alpha]; the grid is the densest
+        full rectangle present for this sigma."""
+        alphas = self.values("alpha", sigma=sigma)
+        betas = self.values("beta", sigma=sigma)
+        # keep the alpha/beta values that form a full grid (drop the figure-2 lines)
+        counts_a = {a: len(self.values("beta", sigma=sigma, alpha=a)) for a in alphas}
+        full = max(counts_a.values()) if counts_a else 0
+        alphas = [a for a in alphas if counts_a[a] == full]
+        counts_b = {b: sum(1 for a in alphas if key(sigma, a, b) in self.by_key) for b in betas}
+        betas = [b for b in betas if counts_b[b] == len(alphas)]
+        z = np.array([[self.get(stat, sigma, a, b) for a in alphas] for b in betas])
+        return np.array(alphas), np.array(betas), z
+
+    def has_map(self, sigma, min_side=3):
+        a, b, z = self.map(self.stats[0], sigma)
+        return len(a) >= min_side and len(b) >= min_side
+
+    def line(self, stat, axis, **fixed):
+        xs = self.values(axis, **fixed)
+        ys = []
+        for x in xs:
+            p = dict(fixed, **{axis: x})
+            ys.append(self.get(stat, p["sigma"], p["alpha"], p["beta"]))
+        return np.array(xs), np.array(ys)
+
+    def sigmas(self):
+        return self.values("sigma")

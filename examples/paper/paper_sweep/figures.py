@@ -1,0 +1,206 @@
+"""PNG figures matching the paper's figures 2-11, from a results folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .data import CORNER_NAMES, CORNERS, UNITS, Results
+
+MAP_SIGMAS = [0.0, 1.0, 1.5, 2.0]
+TICKS = np.arange(0, 361, 60)
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"figure.dpi": 110, "axes.grid": False, "font.size": 9})
+    return plt
+
+
+def _pct(s):
+    return f"{100 * s:g} %"
+
+
+def _scaled(stat, z):
+    return z * UNITS[stat][0]
+
+
+def _unit(stat):
+    return UNITS[stat][1]
+
+
+def _levels(arrays, n=16):
+    vals = np.concatenate([a[np.isfinite(a)].ravel() for a in arrays if a.size])
+    if vals.size == 0:
+        return None
+    lo, hi = float(vals.min()), float(vals.max())
+    if hi - lo < 1e-12 * max(1.0, abs(hi)):
+        hi = lo + max(1e-9, 1e-3 * abs(lo))
+    return np.linspace(lo, hi, n)
+
+
+def _map_axes(ax, title):
+    ax.set_xticks(TICKS)
+    ax.set_yticks(TICKS)
+    ax.set_xlabel("α [deg]")
+    ax.set_ylabel("β [deg]")
+    ax.set_title(title)
+    ax.set_aspect("equal")
+
+
+def _maps(fig, axes, panels, stat, levels, cmap="viridis"):
+    """panels: [(title, alphas, betas, Z)] on axes; one shared colour bar."""
+    cs = None
+    for ax, (title, a, b, z) in zip(axes, panels):
+        zz = _scaled(stat, z)
+        cs = ax.contourf(a, b, zz, levels=levels, cmap=cmap, extend="neither")
+        ax.contour(a, b, zz, levels=levels[::3], colors="k", linewidths=0.3, alpha=0.5)
+        _map_axes(ax, title)
+    if cs is not None:
+        cb = fig.colorbar(cs, ax=list(axes), shrink=0.9)
+        cb.set_label(f"{UNITS[stat][2]} [{_unit(stat)}]")
+
+
+def _sigma_maps(R, stat, title, path):
+    plt = _plt()
+    sig = [s for s in MAP_SIGMAS if R.has_map(s)]
+    if not sig:
+        return None
+    maps = [R.map(stat, s) for s in sig]
+    levels = _levels([_scaled(stat, z) for _, _, z in maps])
+    n = len(sig)
+    cols = 2 if n > 1 else 1
+    rows = (n + 1) // 2
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols + 1.2, 4.0 * rows),
+                             squeeze=False, constrained_layout=True)
+    axes = axes.ravel()
+    for ax in axes[n:]:
+        ax.remove()
+    _maps(fig, axes[:n], [(f"σ = {_pct(s)}", a, b, z) for s, (a, b, z) in zip(sig, maps)],
+          stat, levels)
+    fig.suptitle(title)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def fig2(R, path):
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    phases = sorted({(r["alpha"], r["beta"]) for r in R.rows
+                     if len(R.values("sigma", alpha=r["alpha"], beta=r["beta"])) >= 8})
+    if (0.0, 180.0) not in phases and R.values("sigma", alpha=0.0, beta=180.0):
+        phases.append((0.0, 180.0))
+    for stat, ax in zip(["z_s_max", "phi_max"], axes):
+        for a, b in sorted(phases, key=lambda p: p != (0.0, 180.0)):
+            s, y = R.line(stat, "sigma", alpha=a, beta=b)
+            main = (a, b) == (0.0, 180.0)
+            ax.plot(100 * s, _scaled(stat, y), "o-" if main else "s--", ms=3 if main else 2.5,
+                    lw=2 if main else 1, label=f"α = {a:g}°, β = {b:g}°" + (" (paper)" if main else ""))
+        ax.set_xlabel("σ [%]")
+        ax.set_ylabel(f"{UNITS[stat][2]} [{_unit(stat)}]")
+        ax.set_xlim(0, 200)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_title("Vertical chassis displacement, permanent regime")
+    axes[1].set_title("Roll, permanent regime")
+    t0 = R.config["overrides"].get("stats_t_start", 10.0)
+    fig.suptitle(f"Fig. 2: chassis response vs σ (window [{t0:g}, {R.config['stop_time']:g}] s)")
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def fig5(R, path):
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    sig = [s for s in R.sigmas() if len(R.values("beta", sigma=s, alpha=0.0)) >= 3]
+    for stat, ax in zip(["z_s_max", "phi_max"], axes):
+        for k, s in enumerate(sig):
+            b, y = R.line(stat, "beta", sigma=s, alpha=0.0)
+            ax.plot(b, _scaled(stat, y), lw=2.2 - 0.35 * k, ls=["-", "--", "-.", ":", "-"][k % 5],
+                    label=f"σ = {_pct(s)}")
+        ax.set_xticks(TICKS)
+        ax.set_xlabel("β [deg]")
+        ax.set_ylabel(f"{UNITS[stat][2]} [{_unit(stat)}]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_title("Vertical chassis displacement")
+    axes[1].set_title("Roll (identically 0 at α = 0: left = right)")
+    fig.suptitle("Fig. 5: influence of β at α = 0")
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def wheel_figs(R, folder, first_number=6):
+    plt = _plt()
+    sig = [s for s in MAP_SIGMAS if R.has_map(s)]
+    stats = [f"z_u_max_{c}" for c in CORNERS]
+    allmaps = {s: [R.map(st, s) for st in stats] for s in sig}
+    levels = _levels([_scaled("z_u_max_fl", z) for s in sig for _, _, z in allmaps[s]])
+    paths = []
+    for s in sig:
+        number = first_number + MAP_SIGMAS.index(s)
+        fig, axes = plt.subplots(2, 2, figsize=(9.6, 8), constrained_layout=True)
+        _maps(fig, axes.ravel(), [(CORNER_NAMES[c], a, b, z)
+                                  for c, (a, b, z) in zip(CORNERS, allmaps[s])],
+              "z_u_max_fl", levels, cmap="magma")
+        fig.suptitle(f"Fig. {number}: maximum wheel displacements, σ = {_pct(s)} "
+                     f"(colour scale shared by figs. 6-9)")
+        p = folder / f"fig{number:02d}_wheels_sigma{int(round(100 * s)):03d}.png"
+        fig.savefig(p)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def fig10(R, path):
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True, sharex=True)
+    sig = [s for s in R.sigmas() if len(R.values("beta", sigma=s, alpha=0.0)) >= 3]
+    for c, ax in zip(CORNERS, axes.ravel()):
+        st = f"z_u_max_{c}"
+        for k, s in enumerate(sig):
+            b, y = R.line(st, "beta", sigma=s, alpha=0.0)
+            ax.plot(b, _scaled(st, y), lw=2.2 - 0.35 * k, ls=["-", "--", "-.", ":", "-"][k % 5],
+                    label=f"σ = {_pct(s)}")
+        ax.set_title(CORNER_NAMES[c])
+        ax.set_xticks(TICKS)
+        ax.set_xlabel("β [deg]")
+        ax.set_ylabel(f"max |Z_u| [mm]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Fig. 10: influence of β on the wheel displacements, α = 0")
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def make_all(folder):
+    folder = Path(folder)
+    R = Results(folder)
+    if not len(R):
+        raise SystemExit(f"error: no finished results in {folder / 'results.csv'}")
+    out = []
+    have = set(R.stats)
+    if {"z_s_max", "phi_max"} <= have:
+        out.append(fig2(R, folder / "fig02_zs_vs_sigma.png"))
+    if "z_s_max" in have:
+        out.append(_sigma_maps(R, "z_s_max", "Fig. 3: level curves of the maximum chassis "
+                               "displacement", folder / "fig03_zs_max_maps.png"))
+    if "phi_max" in have:
+        out.append(_sigma_maps(R, "phi_max", "Fig. 4: level curves of the maximum roll",
+                               folder / "fig04_phi_max_maps.png"))
+    if {"z_s_max", "phi_max"} <= have:
+        out.append(fig5(R, folder / "fig05_beta_alpha0.png"))
+    if {f"z_u_max_{c}" for c in CORNERS} <= have:
+        out.extend(wheel_figs(R, folder))
+        out.append(fig10(R, folder / "fig10_wheels_vs_beta.png"))
+    if "a_z_s_rms" in have:
+        out.append(_sigma_maps(R, "a_z_s_rms", "Fig. 11: RMS chassis acceleration",
+                               folder / "fig11_azs_rms_maps.png"))
+    return [p for p in out if p is not None]
