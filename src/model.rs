@@ -30,7 +30,8 @@ const RHO: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 /// Not the small-angle approximation: SPEC 1.1 wants the exact trigonometry.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() > 0.8 {
+    let ax = x.abs();
+    if ax > 0.8 {
         return x.sin_cos();
     }
     let x2 = x * x;
@@ -57,13 +58,25 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         1.0 / 20922789888000.0,
         -1.0 / 6402373705728000.0,
     ];
-    let mut ps = S[8];
-    let mut pc = C[8];
-    for k in (0..8).rev() {
-        ps = ps * x2 + S[k];
-        pc = pc * x2 + C[k];
-    }
+    // the body angles stay below 0.125 rad: six terms leave < 1e-20 there
+    let (ps, pc) = if ax <= 0.125 {
+        (horner::<6>(x2, &S), horner::<6>(x2, &C))
+    } else {
+        (horner::<9>(x2, &S), horner::<9>(x2, &C))
+    };
     (x + x * x2 * ps, 1.0 + x2 * pc)
+}
+
+/// c[0] + c[1] y + ... + c[N-1] y^(N-1), unrolled.
+#[inline(always)]
+fn horner<const N: usize>(y: f64, c: &[f64; 9]) -> f64 {
+    let mut p = c[N - 1];
+    let mut k = N - 1;
+    while k > 0 {
+        k -= 1;
+        p = p * y + c[k];
+    }
+    p
 }
 
 /// Car parameters by their SPEC 1.5 names (paper Table 1).
