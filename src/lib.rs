@@ -9,6 +9,7 @@
 //! - [`vars`]: the variable table behind modelDescription.xml and get/set;
 //! - `fmi`: the FMI 2.0 C ABI (no springs).
 
+pub mod blob;
 pub mod model;
 pub mod road;
 pub mod sim;

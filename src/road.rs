@@ -5,6 +5,7 @@
 //! and the road takes the value of the following interval exactly, with no
 //! round-off deciding on which side of the edge a time lies.
 
+use crate::blob::{BlobError, Reader, Writer};
 use crate::model::ParamError;
 
 /// Square-wave road parameters: z_road,j(t) = h sq(2 pi f t + psi_j).
@@ -102,6 +103,28 @@ impl EdgeTracker {
         w.heights(&self.n)
     }
 
+    pub fn save(&self, w: &mut Writer) {
+        for (&n, &t) in self.n.iter().zip(&self.next) {
+            w.i64(n);
+            w.f64(t);
+        }
+    }
+
+    pub fn load(r: &mut Reader) -> Result<EdgeTracker, BlobError> {
+        let mut e = EdgeTracker {
+            n: [0; 4],
+            next: [0.0; 4],
+        };
+        for j in 0..4 {
+            e.n[j] = r.i64()?;
+            e.next[j] = r.f64()?;
+            if e.next[j].is_nan() {
+                return Err(BlobError::Invalid("road edge time"));
+            }
+        }
+        Ok(e)
+    }
+
     /// Time of the next edge of any corner.
     pub fn next_edge(&self) -> f64 {
         self.next.iter().copied().fold(f64::INFINITY, f64::min)
@@ -132,6 +155,20 @@ pub struct Ramp {
 }
 
 impl Ramp {
+    pub fn save(&self, w: &mut Writer) {
+        w.f64(self.value);
+        w.f64(self.slope);
+        w.f64(self.t0);
+    }
+
+    pub fn load(r: &mut Reader) -> Result<Ramp, BlobError> {
+        Ok(Ramp {
+            value: r.f64()?,
+            slope: r.f64()?,
+            t0: r.f64()?,
+        })
+    }
+
     pub fn constant(value: f64) -> Ramp {
         Ramp {
             value,

@@ -688,7 +688,7 @@ pub fn model_description() -> Fmu {
             can_interpolate_inputs: true,
             max_output_derivative_order: 1,
             can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: false,
+            can_serialize_fmu_state: true,
         },
         units: units(),
         log_categories: LOG_CATEGORIES.to_vec(),
@@ -717,4 +717,26 @@ pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), Str
         Some(_) => Err(format!("{name} is not a parameter")),
         None => Err(format!("no variable named {name}")),
     }
+}
+
+/// Writes every parameter, in table order, and the tolerance.
+pub fn save_config(cfg: &Config, w: &mut crate::blob::Writer) {
+    for v in VARS.iter() {
+        if let Access::Param { get, .. } = v.access {
+            w.f64(get(cfg));
+        }
+    }
+    w.f64(cfg.tolerance);
+}
+
+/// The inverse of [`save_config`].
+pub fn load_config(r: &mut crate::blob::Reader) -> Result<Config, crate::blob::BlobError> {
+    let mut cfg = Config::default();
+    for v in VARS.iter() {
+        if let Access::Param { set, .. } = v.access {
+            set(&mut cfg, r.f64()?);
+        }
+    }
+    cfg.tolerance = r.f64()?;
+    Ok(cfg)
 }

@@ -476,41 +476,79 @@ pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> Status
     })
 }
 
-const NO_SERIALIZATION: &str =
-    "FMU state serialization is not provided by this version (canSerializeFMUstate = false)";
+/// Tags serialized states with this FMU's interface.
+fn interface() -> u64 {
+    crate::blob::fnv1a(guid().as_bytes())
+}
+
+/// The FMU state behind `state`, if this instance made it.
+fn own_state<'a>(h: &'a Handle, state: FmuState) -> FmiResult<&'a Core> {
+    let p = state as *mut Core;
+    if p.is_null() || !h.states.contains(&p) {
+        return Err(FmiError::Invalid(
+            "FMUstate was not made by this instance (or is freed)".into(),
+        ));
+    }
+    // SAFETY: `p` is a live Box<Core> this instance made (it is in `states`).
+    Ok(unsafe { &*p })
+}
 
 #[no_mangle]
 pub extern "C" fn fmi2SerializedFMUstateSize(
     c: Component,
-    _state: FmuState,
-    _size: *mut usize,
+    state: FmuState,
+    size: *mut usize,
 ) -> Status {
-    call(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |_| {
-        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    call(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |h| {
+        let n = own_state(h, state)?.serialize(interface()).len();
+        *out_ptr(size, "size")? = n;
+        Ok(())
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2SerializeFMUstate(
     c: Component,
-    _state: FmuState,
-    _bytes: *mut c_char,
-    _size: usize,
+    state: FmuState,
+    bytes: *mut c_char,
+    size: usize,
 ) -> Status {
-    call(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |_| {
-        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    call(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |h| {
+        let blob = own_state(h, state)?.serialize(interface());
+        if size < blob.len() {
+            return Err(FmiError::Invalid(format!(
+                "size = {size} is too small: the state needs {} bytes (fmi2SerializedFMUstateSize)",
+                blob.len()
+            )));
+        }
+        let out = slice_mut(bytes as *mut u8, blob.len(), "serializedState")?;
+        out.copy_from_slice(&blob);
+        Ok(())
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2DeSerializeFMUstate(
     c: Component,
-    _bytes: *const c_char,
-    _size: usize,
-    _state: *mut FmuState,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut FmuState,
 ) -> Status {
-    call(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |_| {
-        Err(FmiError::Unsupported(NO_SERIALIZATION))
+    call(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |h| {
+        let slot = out_ptr(state, "FMUstate")?;
+        let blob = slice(bytes as *const u8, size, "serializedState")?;
+        let core =
+            Core::deserialize(blob, interface()).map_err(|e| FmiError::Invalid(e.to_string()))?;
+        let existing = *slot as *mut Core;
+        if !existing.is_null() && h.states.contains(&existing) {
+            // SAFETY: `existing` is a live Box<Core> this instance made (it is in `states`).
+            unsafe { *existing = core };
+        } else {
+            let p = Box::into_raw(Box::new(core));
+            h.states.push(p);
+            *slot = p as FmuState;
+        }
+        Ok(())
     })
 }
 

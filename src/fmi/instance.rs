@@ -3,6 +3,7 @@
 //! typed errors; `ffi.rs` turns them into fmi2Status and log messages.
 
 use super::log::{Category, Logger};
+use crate::blob::{BlobError, Reader, Writer};
 use crate::road::Ramp;
 use crate::sim::{Config, Inputs, Sim};
 use crate::vars::{Access, Snapshot, Var, VARS};
@@ -131,6 +132,67 @@ pub struct Core {
 }
 
 impl Core {
+    /// The FMU state as bytes (fmi2SerializeFMUstate); `interface` tags the
+    /// FMU interface so that another FMU's blob is refused.
+    pub fn serialize(&self, interface: u64) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.u64(self.mode as u64);
+        crate::vars::save_config(&self.sim.cfg, &mut w);
+        self.sim.save(&mut w);
+        for r in self.inputs.road.iter().chain(&self.inputs.f_act) {
+            r.save(&mut w);
+        }
+        w.f64(self.start_time);
+        w.bool(self.stop_time.is_some());
+        w.f64(self.stop_time.unwrap_or(0.0));
+        w.f64(self.t_comm);
+        w.f64(self.last_successful_time);
+        w.finish(interface)
+    }
+
+    /// The inverse of [`Core::serialize`], checking the frame and the content.
+    pub fn deserialize(bytes: &[u8], interface: u64) -> Result<Core, BlobError> {
+        let mut r = Reader::open(bytes, interface)?;
+        let mode = match r.u64()? {
+            1 => Phase::Instantiated,
+            2 => Phase::InitializationMode,
+            4 => Phase::StepComplete,
+            8 => Phase::StepFailed,
+            16 => Phase::Terminated,
+            32 => Phase::Error,
+            _ => return Err(BlobError::Invalid("instance state")),
+        };
+        let cfg = crate::vars::load_config(&mut r)?;
+        let sim = Sim::load(cfg, &mut r)?;
+        let mut inputs = Inputs::default();
+        for k in 0..8 {
+            *input_slot_mut(&mut inputs, k) = Ramp::load(&mut r)?;
+        }
+        let start_time = r.f64()?;
+        let has_stop = r.bool()?;
+        let stop = r.f64()?;
+        let t_comm = r.f64()?;
+        let last_successful_time = r.f64()?;
+        r.done()?;
+        if ![start_time, stop, t_comm, last_successful_time]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(BlobError::Invalid("time"));
+        }
+        Ok(Core {
+            mode,
+            sim,
+            inputs,
+            start_time,
+            stop_time: has_stop.then_some(stop),
+            t_comm,
+            last_successful_time,
+            snapshot: Snapshot::default(),
+            dirty: true,
+        })
+    }
+
     pub fn new() -> Core {
         Core {
             mode: Phase::Instantiated,

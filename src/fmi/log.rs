@@ -62,6 +62,11 @@ impl Logger {
         }
     }
 
+    #[allow(dead_code)]
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("")
+    }
+
     /// fmi2SetDebugLogging: no categories means all of them; with loggingOn
     /// and a list, only the listed categories are logged (FMI 2.0, 2.1.5).
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {

@@ -7,6 +7,7 @@
 //! stage survive between calls.
 
 use super::{Counters, Rhs, SolverError};
+use crate::blob::{BlobError, Reader, Writer};
 
 // Butcher tableau of DOPRI5.
 const C2: f64 = 1.0 / 5.0;
@@ -376,5 +377,73 @@ impl<const N: usize> Dopri5<N> {
         self.fsal = true;
         self.counters.accepted -= 1;
         self.counters.rejected += 1;
+    }
+
+    /// Everything that affects the next steps (not the trial scratch).
+    pub fn save(&self, w: &mut Writer) {
+        w.f64(self.t);
+        w.f64s(&self.y);
+        w.f64s(&self.f);
+        w.bool(self.fsal);
+        w.f64(self.h);
+        w.f64(self.facold_beta);
+        w.f64(self.rtol);
+        w.f64s(&self.atol);
+        w.f64s(&self.err_weight);
+        w.f64(self.t_old);
+        w.f64(self.h_old);
+        for c in &self.cont {
+            w.f64s(c);
+        }
+        w.f64s(&self.f_old);
+        w.u64(self.counters.nfev);
+        w.u64(self.counters.accepted);
+        w.u64(self.counters.rejected);
+    }
+
+    pub fn load(r: &mut Reader) -> Result<Self, BlobError> {
+        let t = r.f64()?;
+        let y = r.f64s()?;
+        let f = r.f64s()?;
+        let fsal = r.bool()?;
+        let h = r.f64()?;
+        let facold_beta = r.f64()?;
+        let rtol = r.f64()?;
+        let atol = r.f64s()?;
+        let err_weight = r.f64s()?;
+        let t_old = r.f64()?;
+        let h_old = r.f64()?;
+        let mut cont = [[0.0; N]; 5];
+        for c in &mut cont {
+            *c = r.f64s()?;
+        }
+        let f_old = r.f64s()?;
+        let counters = Counters {
+            nfev: r.u64()?,
+            accepted: r.u64()?,
+            rejected: r.u64()?,
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !t.is_finite() || !positive(rtol) || !atol.iter().all(|&a| positive(a)) || !(h >= 0.0) {
+            return Err(BlobError::Invalid("solver state"));
+        }
+        Ok(Dopri5 {
+            t,
+            y,
+            f,
+            fsal,
+            h,
+            facold_beta,
+            rtol,
+            atol,
+            err_weight,
+            t_old,
+            h_old,
+            cont,
+            f_old,
+            k: [[0.0; N]; 7],
+            y_new: [0.0; N],
+            counters,
+        })
     }
 }

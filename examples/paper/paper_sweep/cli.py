@@ -154,10 +154,11 @@ def _cfg(args, stats):
             "overrides": dict(args.overrides), "stats": list(stats)}
 
 
-def _run(args, points, stats, label):
+def _run(args, points, stats, label, out=None, extra=None):
     _check_fmu(args.fmu)
-    _check_overrides(args.fmu, dict(args.overrides), stats)
-    s = E.run_points(points, _cfg(args, stats), args.out, args.fmu, scheduler=args.scheduler,
+    _check_overrides(args.fmu, dict(args.overrides), stats if not extra else ())
+    cfg = dict(_cfg(args, stats), **(extra or {}))
+    s = E.run_points(points, cfg, out or args.out, args.fmu, scheduler=args.scheduler,
                      workers=args.workers, chunk=args.chunk, fresh=args.fresh,
                      serial=args.serial, quiet=args.quiet, label=label)
     _print_summary(s)
@@ -181,6 +182,15 @@ def paper_points():
     return main, lines
 
 
+# ground-contact check of the paper's conclusion (time series, sampled 1 ms)
+CONTACT_SIGMAS = [0.0, 1.0, 1.5, 2.0]
+CONTACT_ANGLES = [45.0 * k for k in range(8)]
+
+
+def contact_points():
+    return E.grid(CONTACT_SIGMAS, CONTACT_ANGLES, CONTACT_ANGLES)
+
+
 def cmd_run(args):
     alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
     betas = args.beta if args.beta is not None else E.angles(args.beta_step)
@@ -191,6 +201,9 @@ def cmd_paper(args):
     main, lines = paper_points()
     _run(args, main + lines, STATS, "paper")
     out = Path(args.out)
+    from .worker import CONTACT
+    _run(args, contact_points(), CONTACT, "contact", out=out / "contact",
+         extra={"mode": "contact", "sample": 1e-3})
     from . import figures
     for p in figures.make_all(out):
         print(f"figure: {p}")

@@ -32,6 +32,7 @@ import types
 _STATE_MODULE = "_fullcar_paper_sweep_state"
 
 SWEPT = ("sigma", "road_alpha", "road_beta")
+CONTACT = ["off_fl", "off_fr", "off_rl", "off_rr", "all_off", "min_contact", "tension_max"]
 COUNTERS = ("solver_nfev", "solver_steps")
 
 
@@ -146,6 +147,72 @@ class Runner:
         s.reset()
         return values, count, wall
 
+    def start_value(self, name, cfg):
+        if name in cfg["overrides"]:
+            return float(cfg["overrides"][name])
+        return float(self.vars[name].start)
+
+    def run_contact(self, cfg: dict, sigma: float, alpha: float, beta: float):
+        """Ground contact over the statistics window, sampled every
+        cfg["sample"] s (default 1 ms) through fmi2DoStep.
+
+        The model is written about static equilibrium (no gravity), so its tire
+        force is the dynamic part; a wheel is counted off the ground when the
+        tire is stretched by more than its static load m_s g (b or a)/(a+b)/2 +
+        m_u g (the FMU's tire, linear, keeps pulling instead).  Returns
+        off_fl..off_rr (fraction of the window each wheel is off), all_off
+        (fraction with no wheel on the ground), min_contact (fewest wheels on
+        the ground at a sample), tension_max (largest tire tension / static
+        load)."""
+        g = 9.80665
+        m_s, a, b = (self.start_value(n, cfg) for n in ("m_s", "a", "b"))
+        loads = [m_s * g * b / (a + b) / 2 + self.start_value("m_u_front", cfg) * g] * 2 + \
+                [m_s * g * a / (a + b) / 2 + self.start_value("m_u_rear", cfg) * g] * 2
+        real, integer, boolean, swept, _, counters = self._prepare(dict(cfg, stats=[]))
+        vr = [self.vr(f"f_tire_{c}") for c in ("fl", "fr", "rl", "rr")]
+        s = self.slave
+        t_stop = float(cfg["stop_time"])
+        t_on = self.start_value("stats_t_start", cfg)
+        h = float(cfg.get("sample", 1e-3))
+        t0 = time.perf_counter()
+        s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
+        s.enterInitializationMode()
+        if real:
+            s.setReal([v for v, _ in real], [x for _, x in real])
+        if integer:
+            s.setInteger([v for v, _ in integer], [x for _, x in integer])
+        if boolean:
+            s.setBoolean([v for v, _ in boolean], [x for _, x in boolean])
+        s.setReal(swept, [float(sigma), float(alpha), float(beta)])
+        s.exitInitializationMode()
+        if t_on > 0:
+            s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_on)
+        n = int(round((t_stop - t_on) / h))
+        off = [0, 0, 0, 0]
+        all_off = 0
+        min_contact = 4
+        tmax = 0.0
+        get = s.getReal
+        step = s.doStep
+        for k in range(n):
+            f = get(vr)
+            flags = [f[j] > loads[j] for j in range(4)]
+            for j in range(4):
+                off[j] += flags[j]
+                r = f[j] / loads[j]
+                if r > tmax:
+                    tmax = r
+            c = 4 - sum(flags)
+            all_off += c == 0
+            if c < min_contact:
+                min_contact = c
+            step(currentCommunicationPoint=t_on + k * h, communicationStepSize=h)
+        count = s.getInteger(counters)
+        wall = time.perf_counter() - t0
+        s.reset()
+        values = [x / n for x in off] + [all_off / n, float(min_contact), tmax]
+        return values, count, wall
+
     def close(self):
         try:
             self.slave.terminate()
@@ -218,7 +285,10 @@ def run_chunk(fmu, sha: str, cfg: dict, points):
         row = {"sigma": float(sigma), "alpha": float(alpha), "beta": float(beta)}
         try:
             r = _runner(fmu, sha)
-            values, count, wall = r.run(cfg, sigma, alpha, beta)
+            if cfg.get("mode") == "contact":
+                values, count, wall = r.run_contact(cfg, sigma, alpha, beta)
+            else:
+                values, count, wall = r.run(cfg, sigma, alpha, beta)
             row.update(zip(cfg["stats"], values))
             row.update(zip(COUNTERS, count))
             row["fmu_ms"] = wall * 1e3

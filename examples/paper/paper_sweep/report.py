@@ -1,0 +1,2 @@
+def write(folder):
+    raise SystemExit("report: not yet")
