@@ -1,52 +1,81 @@
-//! Benchmark of the model and its solver: prints a table, asserts nothing.
+//! Work-precision benchmark of FullCar's solver: prints a table and writes
+//! `out/work_precision.csv`; asserts nothing. Draw the diagram with
+//! `.venv/bin/python tools/plot_work_precision.py`.
 //!
 //! cargo bench --bench fullcar [-- quick]
 //!
-//! Rows: the cost of one right-hand-side evaluation, and of one default 20 s
-//! run (square wave, sigma 1, alpha 0, beta 180) at several tolerances, with
-//! one 20 s step and with 20 000 steps of 1 ms, as an FMU master would take
-//! them; with damper-reversal events (the default) and without (plain DOPRI5).
+//! For the default run (square wave, sigma 1, alpha 0, beta 180, 20 s) it
+//! measures, per method and tolerance (or RK4 step): the wall time of one run
+//! as one 20 s step and as 20 000 steps of 1 ms (median of several runs), the
+//! solver's work (accepted and rejected steps, RHS evaluations), and the
+//! max error of the positions on the 1 ms grid against a tolerance-1e-12
+//! run. Methods: the default (damper reversals located, steps next to them in
+//! r = sqrt|t - t*|), reversals located but stepped in t, plain DOPRI5
+//! stepping over them, and fixed-step RK4. The cost of one RHS evaluation is
+//! printed first.
 
 use fullcar::model::{Car, CarParams, NX};
 use fullcar::sim::{Config, Sim};
 use std::hint::black_box;
+use std::io::Write;
 use std::time::Instant;
 
-fn main() {
-    let quick = std::env::args().any(|a| a == "quick");
-    rhs_cost();
-    println!();
-    println!(
-        "{:<24} {:>8} {:>10} {:>10} {:>9} {:>9} {:>10}",
-        "run", "tol", "steps/run", "ms/run", "accepted", "rejected", "nfev"
-    );
-    let tols: &[f64] = if quick {
-        &[1e-6]
-    } else {
-        &[1e-4, 1e-6, 1e-8, 1e-10]
-    };
-    for &events in &[true, false] {
-        for &tol in tols {
-            for &(label, n) in &[("1 x 20 s", 1u64), ("20000 x 1 ms", 20_000)] {
-                let mut cfg = Config {
-                    tolerance: tol,
-                    damper_events: events,
-                    ..Config::default()
-                };
-                cfg.stats_t_start = 10.0;
-                let (ms, sim) = time_run(&cfg, n, if quick { 3 } else { 10 });
-                let c = sim.counters();
-                let name = format!("{} {}", if events { "events" } else { "plain " }, label);
-                println!(
-                    "{:<24} {:>8.0e} {:>10} {:>10.3} {:>9} {:>9} {:>10}",
-                    name, tol, n, ms, c.accepted, c.rejected, c.nfev
-                );
+const T_END: f64 = 20.0;
+const N_FINE: u64 = 20_000;
+
+#[derive(Clone, Copy)]
+enum Method {
+    Substituted,
+    Located,
+    Plain,
+    Rk4(f64),
+}
+
+impl Method {
+    fn name(self) -> &'static str {
+        match self {
+            Method::Substituted => "dopri5+reversals(sqrt)",
+            Method::Located => "dopri5+reversals(t)",
+            Method::Plain => "dopri5 plain",
+            Method::Rk4(_) => "rk4",
+        }
+    }
+
+    fn config(self, tol: f64) -> Config {
+        let mut c = Config {
+            tolerance: tol,
+            ..Config::default()
+        };
+        match self {
+            Method::Substituted => {}
+            Method::Located => c.sqrt_substitution = false,
+            Method::Plain => c.damper_events = false,
+            Method::Rk4(h) => {
+                c.solver = 1;
+                c.rk4_step = h;
             }
         }
+        c
     }
 }
 
-/// Median wall time of `reps` runs of 20 s in `n` equal steps.
+/// Positions on the 1 ms grid.
+fn trajectory(cfg: &Config) -> Vec<[f64; 7]> {
+    let mut sim = Sim::new(cfg.clone());
+    sim.start(0.0).expect("valid config");
+    let mut out = Vec::with_capacity(N_FINE as usize + 1);
+    for k in 0..=N_FINE {
+        if k > 0 {
+            sim.advance(T_END * k as f64 / N_FINE as f64)
+                .expect("run completes");
+        }
+        let x = sim.x();
+        out.push(std::array::from_fn(|i| x[i]));
+    }
+    out
+}
+
+/// Median wall time [ms] of `reps` runs in `n` equal steps, and the last run.
 fn time_run(cfg: &Config, n: u64, reps: usize) -> (f64, Sim) {
     let mut times = Vec::with_capacity(reps);
     let mut last = None;
@@ -55,14 +84,94 @@ fn time_run(cfg: &Config, n: u64, reps: usize) -> (f64, Sim) {
         sim.start(0.0).expect("valid config");
         let t = Instant::now();
         for k in 1..=n {
-            sim.advance(20.0 * k as f64 / n as f64)
+            sim.advance(T_END * k as f64 / n as f64)
                 .expect("run completes");
         }
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        last = Some(sim);
+        last = Some(black_box(sim));
     }
     times.sort_by(f64::total_cmp);
     (times[reps / 2], last.expect("reps > 0"))
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "quick");
+    let reps = if quick { 3 } else { 9 };
+    rhs_cost();
+    let reference = trajectory(&Config {
+        tolerance: 1e-12,
+        ..Config::default()
+    });
+    let tols: &[f64] = if quick {
+        &[1e-6, 1e-8]
+    } else {
+        &[1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
+    };
+    let mut rows: Vec<(Method, f64)> = Vec::new();
+    for m in [Method::Substituted, Method::Located, Method::Plain] {
+        rows.extend(tols.iter().map(|&t| (m, t)));
+    }
+    let rk4: &[f64] = if quick {
+        &[1e-3]
+    } else {
+        &[4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
+    };
+    rows.extend(rk4.iter().map(|&h| (Method::Rk4(h), h)));
+
+    std::fs::create_dir_all("out").ok();
+    let mut csv = std::fs::File::create("out/work_precision.csv").expect("out/ is writable");
+    writeln!(
+        csv,
+        "method,tol_or_step,max_error,ms_one_step,ms_1ms_steps,accepted,rejected,nfev,nfev_1ms"
+    )
+    .ok();
+    println!(
+        "\n{:<24} {:>9} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9}",
+        "method",
+        "tol/step",
+        "max err",
+        "ms 1x20s",
+        "ms 20k x1ms",
+        "accepted",
+        "rejected",
+        "nfev",
+        "nfev 1ms"
+    );
+    for (m, p) in rows {
+        let cfg = m.config(p);
+        let traj = trajectory(&cfg);
+        let err = traj
+            .iter()
+            .zip(&reference)
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max);
+        let (ms1, sim1) = time_run(&cfg, 1, reps);
+        let (ms2, sim2) = time_run(&cfg, N_FINE, reps);
+        let (c1, c2) = (sim1.counters(), sim2.counters());
+        println!(
+            "{:<24} {:>9.1e} {:>10.2e} {:>10.3} {:>10.3} {:>9} {:>9} {:>9} {:>9}",
+            m.name(),
+            p,
+            err,
+            ms1,
+            ms2,
+            c1.accepted,
+            c1.rejected,
+            c1.nfev,
+            c2.nfev
+        );
+        writeln!(
+            csv,
+            "{},{p:e},{err:e},{ms1},{ms2},{},{},{},{}",
+            m.name(),
+            c1.accepted,
+            c1.rejected,
+            c1.nfev,
+            c2.nfev
+        )
+        .ok();
+    }
+    println!("\nwrote out/work_precision.csv");
 }
 
 fn rhs_cost() {

@@ -191,6 +191,10 @@ def contact_points():
     return E.grid(CONTACT_SIGMAS, CONTACT_ANGLES, CONTACT_ANGLES)
 
 
+# settling check: the same coarse grid run for 60 s with the window [40, 60] s
+SETTLE_STOP, SETTLE_T_START = 60.0, 40.0
+
+
 def cmd_run(args):
     alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
     betas = args.beta if args.beta is not None else E.angles(args.beta_step)
@@ -204,6 +208,11 @@ def cmd_paper(args):
     from .worker import CONTACT
     _run(args, contact_points(), CONTACT, "contact", out=out / "contact",
          extra={"mode": "contact", "sample": 1e-3})
+    settle = argparse.Namespace(**vars(args))
+    settle.stop_time = SETTLE_STOP
+    settle.overrides = [(k, v) for k, v in args.overrides if k != "stats_t_start"] + \
+        [("stats_t_start", SETTLE_T_START)]
+    _run(settle, contact_points(), STATS, "settle", out=out / "settle")
     from . import figures
     for p in figures.make_all(out):
         print(f"figure: {p}")

@@ -30,6 +30,8 @@ class Results:
         self.rows = read_rows(folder / "results.csv", self.config["stats"])
         self.by_key = {key(r["sigma"], r["alpha"], r["beta"]): r for r in self.rows}
         self.stats = self.config["stats"]
+        self._cols = {c: np.array([r[c] for r in self.rows]) for c in ("sigma", "alpha", "beta")}
+        self._map_cache = {}
 
     def __len__(self):
         return len(self.rows)
@@ -40,15 +42,24 @@ class Results:
 
     def values(self, axis, **fixed):
         """Sorted distinct values of axis (sigma/alpha/beta) among rows matching fixed."""
-        out = set()
-        for r in self.rows:
-            if all(abs(r[k] - v) < 1e-9 for k, v in fixed.items()):
-                out.add(r[axis])
-        return sorted(out)
+        if not self.rows:
+            return []
+        m = np.ones(len(self.rows), dtype=bool)
+        for k, v in fixed.items():
+            m &= np.abs(self._cols[k] - v) < 1e-9
+        return sorted(set(self._cols[axis][m].tolist()))
 
     def map(self, stat, sigma):
         """(alphas, betas, Z) with Z[i_beta, i_alpha]; the grid is the densest
         full rectangle present for this sigma."""
+        grid = self._map_cache.get(sigma)
+        if grid is None:
+            grid = self._map_cache[sigma] = self._grid(sigma)
+        alphas, betas = grid
+        z = np.array([[self.get(stat, sigma, a, b) for a in alphas] for b in betas])
+        return np.array(alphas), np.array(betas), z
+
+    def _grid(self, sigma):
         alphas = self.values("alpha", sigma=sigma)
         betas = self.values("beta", sigma=sigma)
         # keep the alpha/beta values that form a full grid (drop the figure-2 lines)
@@ -57,8 +68,7 @@ class Results:
         alphas = [a for a in alphas if counts_a[a] == full]
         counts_b = {b: sum(1 for a in alphas if key(sigma, a, b) in self.by_key) for b in betas}
         betas = [b for b in betas if counts_b[b] == len(alphas)]
-        z = np.array([[self.get(stat, sigma, a, b) for a in alphas] for b in betas])
-        return np.array(alphas), np.array(betas), z
+        return alphas, betas
 
     def has_map(self, sigma, min_side=3):
         a, b, z = self.map(self.stats[0], sigma)
