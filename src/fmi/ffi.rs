@@ -482,7 +482,7 @@ fn interface() -> u64 {
 }
 
 /// The FMU state behind `state`, if this instance made it.
-fn own_state<'a>(h: &'a Handle, state: FmuState) -> FmiResult<&'a Core> {
+fn own_state(h: &Handle, state: FmuState) -> FmiResult<&Core> {
     let p = state as *mut Core;
     if p.is_null() || !h.states.contains(&p) {
         return Err(FmiError::Invalid(

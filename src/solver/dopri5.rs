@@ -424,7 +424,12 @@ impl<const N: usize> Dopri5<N> {
             rejected: r.u64()?,
         };
         let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !t.is_finite() || !positive(rtol) || !atol.iter().all(|&a| positive(a)) || !(h >= 0.0) {
+        if !t.is_finite()
+            || !positive(rtol)
+            || !atol.iter().all(|&a| positive(a))
+            || h.is_nan()
+            || h < 0.0
+        {
             return Err(BlobError::Invalid("solver state"));
         }
         Ok(Dopri5 {
