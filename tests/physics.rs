@@ -709,6 +709,43 @@ fn exact_trigonometry_in_the_deflections() {
             "du[{j}] looks small-angle"
         );
     }
+    // the same over the whole angle range (the model may evaluate sin/cos
+    // its own way, but must give them to round-off at every angle)
+    for k in 0..=560 {
+        let angle = -1.4 + 2.8 * k as f64 / 560.0;
+        let mut x = [0.0; NX];
+        x[PHI] = angle;
+        x[THETA] = -0.7 * angle;
+        x[PHI + VEL] = 1.0;
+        x[THETA + VEL] = 1.0;
+        let f = car.forces(&x, &[0.0; 4], &[0.0; 4]);
+        for j in 0..4 {
+            let u = lam[j] * x[THETA].sin() + rho[j] * 1.5 * x[PHI].sin();
+            let du = lam[j] * x[THETA].cos() + rho[j] * 1.5 * x[PHI].cos();
+            assert!(
+                (f.u[j] - u).abs() < 1e-15,
+                "angle {angle}: u[{j}] {} vs {u}",
+                f.u[j]
+            );
+            assert!(
+                (f.du[j] - du).abs() < 1e-15,
+                "angle {angle}: du[{j}] {} vs {du}",
+                f.du[j]
+            );
+        }
+        let mut dx = [0.0; NX];
+        car.rhs(&x, &[0.0; 4], &[0.0; 4], &mut dx);
+        let want = spec::rhs(&p, &x, &[0.0; 4], &[0.0; 4]);
+        for i in 0..NX {
+            let tol = 1e-13 * (1.0 + want[i].abs());
+            assert!(
+                (dx[i] - want[i]).abs() < tol,
+                "angle {angle} state {i}: {} vs {}",
+                dx[i],
+                want[i]
+            );
+        }
+    }
     // forces and moments of that state against the SPEC transcription
     let s = spec::forces(&p, &x, &[0.0; 4], &[0.0; 4]);
     for j in 0..4 {
