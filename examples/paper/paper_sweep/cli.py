@@ -191,8 +191,14 @@ def contact_points():
     return E.grid(CONTACT_SIGMAS, CONTACT_ANGLES, CONTACT_ANGLES)
 
 
-# settling check: the same coarse grid run for 60 s with the window [40, 60] s
+# settling check: a 30 deg sub-grid of the main sweep run for 60 s with the
+# window [40, 60] s, compared point by point with the [10, 20] s window
 SETTLE_STOP, SETTLE_T_START = 60.0, 40.0
+SETTLE_ANGLES = [30.0 * k for k in range(12)]
+
+
+def settle_points():
+    return E.grid(CONTACT_SIGMAS, SETTLE_ANGLES, SETTLE_ANGLES)
 
 
 def cmd_run(args):
@@ -212,7 +218,7 @@ def cmd_paper(args):
     settle.stop_time = SETTLE_STOP
     settle.overrides = [(k, v) for k, v in args.overrides if k != "stats_t_start"] + \
         [("stats_t_start", SETTLE_T_START)]
-    _run(settle, contact_points(), STATS, "settle", out=out / "settle")
+    _run(settle, settle_points(), STATS, "settle", out=out / "settle")
     from . import figures
     for p in figures.make_all(out):
         print(f"figure: {p}")

@@ -206,9 +206,10 @@ def claims(R: Results, contact: Results | None, settle: Results | None):
                  for c, w in zip(CORNERS, wheels)]
         out.append(Claim(8, "6", "Without bar, the region near α = β = 180° has large wheel "
                          "displacements.", HOLDS if min(ranks) > 0.75 else FAILS,
-                         "σ = 0: the mean of max |Z_u| over |α − 180°|, |β − 180°| ≤ 30° sits at the "
+                         "σ = 0: the mean of max |Z_u| over |α − 180°|, |β − 180°| ≤ 30° is larger "
+                         "than this share of its map's cells: "
                          + ", ".join(f"{c} {_pct(r)}" for c, r in zip(CORNERS, ranks))
-                         + " percentile of its map; the largest wheel displacements are at (α, β) = "
+                         + " (a middling level); the largest wheel displacements are at (α, β) = "
                          + ", ".join(peaks) + "."))
         for n, s, fig in [(9, 1.0, "7"), (10, 1.5, "8")]:
             cf = [_compare(M, w, s) for w in wheels]
@@ -313,6 +314,10 @@ def claims(R: Results, contact: Results | None, settle: Results | None):
         zs = {s: float(M.z("z_s_max", s).max()) for s in [0.0] + SIG}
         ph = {s: float(M.z("phi_max", s).max()) for s in [0.0] + SIG}
         med = {s: _compare(M, "phi_max", s)["median_ratio"] for s in SIG}
+        th0 = float(M.z("theta_max", 0.0).mean()) if "theta_max" in R.stats else math.nan
+        th_up = [s for s in R.sigmas() if s > 0 and R.has_map(s) and "theta_max" in R.stats
+                 and float(M.z("theta_max", s).mean()) > th0]
+        zmean = {s: _compare(M, "z_s_max", s)["mean_change"] for s in SIG}
         ok = all(zs[s] < zs[0.0] and ph[s] < ph[0.0] for s in SIG)
         out.append(Claim(17, "concl.", "The bar increases the vehicle's stability for alternate "
                          "excitations (α, β), seen in the vertical displacement and the roll.",
@@ -322,8 +327,12 @@ def claims(R: Results, contact: Results | None, settle: Results | None):
                          + "; median cell of max |φ| against σ = 0: "
                          + ", ".join(f"{_sig(s)}: {_chg(v - 1)}" for s, v in med.items())
                          + ". No run diverged. Nothing changes at α = 0.",
-                         "Roll falls strongly; heave falls at the worst cells but only a few per cent "
-                         "in the mean; pitch is not improved below σ = 150 % (see the table of means)."))
+                         f"The median roll falls by {_pct(1 - max(med.values()))} or more; the worst heave "
+                         f"falls by {_pct(1 - zs[1.0] / zs[0.0])} (σ = 100 %) to {_pct(1 - zs[2.0] / zs[0.0])} "
+                         f"(σ = 200 %) but the mean heave only by {_pct(-zmean[1.0])} to {_pct(-zmean[2.0])}"
+                         + (f"; the mean pitch is higher than without bar at σ = "
+                            f"{', '.join(_sig(s) for s in th_up)}" if th_up else "")
+                         + " (table of means below)."))
         cf = [_compare(M, w, 1.0) for w in wheels]
         up = max(c["mean_change"] for c in cf)
         out.append(Claim(18, "concl.", "The bar transfers energy to the wheels.",
@@ -445,6 +454,27 @@ def _means_table(R: Results):
     return out + [""]
 
 
+def _summary(cl):
+    by = {c.number: c for c in cl}
+    groups = [(HOLDS, "hold"), (PARTLY, "hold in part"), (FAILS, "do not hold"), (NA, "not testable")]
+    parts = []
+    for v, word in groups:
+        nums = [str(c.number) for c in cl if c.verdict == v]
+        if nums:
+            parts.append(f"{len(nums)} {word} ({', '.join(nums)})")
+    text = f"Of {len(cl)} claims, " + "; ".join(parts) + "."
+    alpha0 = [n for n in (1, 6, 14) if n in by]
+    if alpha0 and all(by[n].verdict == FAILS for n in alpha0):
+        text += (" Every effect the paper gives the bar at α = 0 (figs. 2, 5, 10) is absent: with "
+                 "the same road left and right the bar is never twisted, in this or any left-right "
+                 "symmetric model.")
+    if 12 in by and by[12].verdict == FAILS:
+        text += " The bar couples the front wheels instead of making them antagonistic."
+    if 19 in by and by[19].verdict == FAILS:
+        text += " Wheels leave the ground with and without bar."
+    return text
+
+
 def write(folder):
     folder = Path(folder)
     R = Results(folder)
@@ -483,15 +513,7 @@ def write(folder):
              + ", ".join(_sig(s) for s in R.sigmas() if R.has_map(s)) + "} × α, β ∈ {0°, 10°, …, 360°}, "
              "plus σ = 0..200 % in 5 % steps at (α, β) = (0°, 180°), (90°, 180°), (180°, 180°) for fig. 2.")
     L.append("")
-    counts = {v: sum(1 for c in cl if c.verdict == v) for v in (HOLDS, PARTLY, FAILS, NA)}
-    L.append(f"**Summary.** Of {len(cl)} claims: {counts[HOLDS]} hold, {counts[PARTLY]} hold in part, "
-             f"{counts[FAILS]} do not hold" + (f", {counts[NA]} not testable" if counts[NA] else "")
-             + ". Everything the paper attributes to the bar at α = 0 (figs. 2, 5, 10) is absent: "
-             "with the same road left and right the bar is never twisted, in this or any left-right "
-             "symmetric model. Away from α = 0 the bar cuts the roll strongly and the front-wheel "
-             "displacements clearly, the chassis heave and acceleration only a little, and it "
-             "couples the front wheels rather than making them antagonistic. The wheels leave the "
-             "ground in every run, with or without bar.")
+    L.append("**Summary.** " + _summary(cl))
     L.append("")
     L.append("| # | fig. | paper's claim | verdict | numbers |")
     L.append("| --- | --- | --- | --- | --- |")
