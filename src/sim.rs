@@ -63,7 +63,7 @@ impl Default for Config {
             solver: 0,
             rk4_step: 1e-3,
             damper_events: true,
-            sqrt_substitution: true,
+            sqrt_substitution: false,
             x0: [0.0; NX],
             tolerance: 1e-6,
         }
@@ -751,7 +751,7 @@ impl Sim {
         );
         let mut t_star = t_root;
         let mut extra = Counters::default();
-        let (y_star, f_star, max_pre) = loop {
+        let (y_star, f_star, max_pre, spurious) = loop {
             let sigma0 = (t_star - t0).sqrt();
             let warp = Warp {
                 plant: &plant,
@@ -791,17 +791,21 @@ impl Sim {
             // a kink missed by dt costs about C |dt|^1.5 (C: the square-root
             // term's strength at the reversal); refine only when that matters
             let strength = self.car.reversal_strength(j, ddu[j]);
-            let refine = dt.is_finite()
-                && strength * dt.abs().powf(1.5) > 0.1 * tol
-                && t_new > t0
-                && t_new < t0 + 1.5 * h_tentative
-                && extra.accepted < 64;
-            if !refine {
-                break (w.y, f, max);
+            let matters = dt.is_finite() && strength * dt.abs().powf(1.5) > 0.1 * tol;
+            let inside = t_new > t0 && t_new < t0 + 1.5 * h_tentative;
+            if !matters || !inside || extra.accepted >= 64 {
+                break (w.y, f, max, matters && !inside);
             }
             t_star = t_new;
         };
         self.stats.max = max_pre;
+        if spurious {
+            // the sign change came from an inaccurate trial: no reversal is
+            // near; the stretch to t* was integrated all the same
+            self.ode.restart_with(t_star, y_star, f_star);
+            add(&mut self.ode.counters, extra);
+            return Ok([false; 4]);
+        }
         let mut fresh = corners;
         // stay in r a while: the square-root terms keep t-steps short well after t*
         let span = (limit - t_star).min(POST_SPAN * h_tentative);
@@ -890,7 +894,8 @@ impl Sim {
                     d[k]
                 };
                 let root = find_root(&g, r0, r0 + h, !self.du_sign[k]);
-                if root < r0 + h * (1.0 - 1e-9) && root > r0 {
+                let sliver = 1e-9 * h + 1e-13 * (1.0 + r0.abs());
+                if root < r0 + h - sliver && root > r0 + sliver {
                     roots[k] = root;
                 }
             }
@@ -917,7 +922,10 @@ impl Sim {
                 };
                 let root = find_root(&g, t_old, t_old + h, !self.du_sign[j]);
                 // a root at the very end of the step is already where it should be
-                if root < t_old + h * (1.0 - 1e-9) && root > t_old {
+                // a root at the very start or end of the step is where it
+                // should be already (a step there would be all round-off)
+                let sliver = 1e-9 * h + 1e-13 * (1.0 + t_old.abs());
+                if root < t_old + h - sliver && root > t_old + sliver {
                     roots[j] = root;
                 }
             }
