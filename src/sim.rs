@@ -671,7 +671,7 @@ impl Sim {
     fn dopri_step(&mut self, limit: f64, t_end: f64) -> Result<(), SimError> {
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
-        let probe = self.cfg.damper_events && self.cfg.sqrt_substitution;
+        let probe = self.cfg.damper_events;
         let (mut h_taken, provisional) = self.solver_step_probed(limit, probe)?;
         if provisional && self.first_reversal_now().is_none() {
             // the large error was not a reversal after all: step as usual

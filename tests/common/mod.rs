@@ -8,6 +8,8 @@
 
 #![allow(dead_code)] // not every test binary uses every helper
 
+pub mod helpers;
+
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
@@ -800,6 +802,82 @@ impl Fmu {
         let mut v: *const c_char = std::ptr::null();
         // SAFETY: as in get_status; the string is not read.
         unsafe { (self.f().fmi2GetStringStatus)(self.c, kind, &mut v) }
+    }
+
+    // ---- FMU state serialization, directional derivatives
+
+    /// fmi2SerializedFMUstateSize; the size is `usize::MAX` if the FMU did not write it.
+    pub fn serialized_size(&self, state: FmuState) -> (Status, usize) {
+        let mut n = usize::MAX;
+        // SAFETY: `c` is a live instance; `state` is only compared by the FMU unless it made it;
+        // `n` is a valid out slot.
+        let s = unsafe { (self.f().fmi2SerializedFMUstateSize)(self.c, state, &mut n) };
+        (s, n)
+    }
+
+    /// fmi2SerializeFMUstate into `buf` (size = buf.len(); NULL if empty).
+    pub fn serialize_into(&self, state: FmuState, buf: &mut [u8]) -> Status {
+        // SAFETY: `c` is a live instance; `buf` is writable for buf.len() bytes (or NULL with
+        // size 0); `state` is only dereferenced by the FMU if it made it.
+        unsafe {
+            (self.f().fmi2SerializeFMUstate)(
+                self.c,
+                state,
+                mut_ptr_or_null(buf) as *mut c_char,
+                buf.len(),
+            )
+        }
+    }
+
+    /// SerializedFMUstateSize, then SerializeFMUstate: the blob, or the first failing status.
+    pub fn serialize(&self, state: FmuState) -> Result<Vec<u8>, Status> {
+        let (s, n) = self.serialized_size(state);
+        if s != OK {
+            return Err(s);
+        }
+        let mut buf = vec![0u8; n];
+        match self.serialize_into(state, &mut buf) {
+            OK => Ok(buf),
+            s => Err(s),
+        }
+    }
+
+    /// fmi2DeSerializeFMUstate from `bytes` (NULL if empty) into the slot `state`.
+    pub fn deserialize(&self, bytes: &[u8], state: &mut FmuState) -> Status {
+        // SAFETY: `c` is a live instance; `bytes` is readable for bytes.len() bytes (or NULL
+        // with size 0); `state` is a valid FmuState slot.
+        unsafe {
+            (self.f().fmi2DeSerializeFMUstate)(
+                self.c,
+                ptr_or_null(bytes) as *const c_char,
+                bytes.len(),
+                state,
+            )
+        }
+    }
+
+    /// fmi2GetDirectionalDerivative with arrays of matching lengths (NULL if empty).
+    pub fn get_directional_derivative(
+        &self,
+        unknown: &[Vr],
+        known: &[Vr],
+        dv_known: &[f64],
+    ) -> (Status, Vec<f64>) {
+        assert_eq!(known.len(), dv_known.len());
+        let mut out = vec![f64::NAN; unknown.len()];
+        // SAFETY: `c` is a live instance; every array has the length passed with it.
+        let s = unsafe {
+            (self.f().fmi2GetDirectionalDerivative)(
+                self.c,
+                ptr_or_null(unknown),
+                unknown.len(),
+                ptr_or_null(known),
+                known.len(),
+                ptr_or_null(dv_known),
+                mut_ptr_or_null(&mut out),
+            )
+        };
+        (s, out)
     }
 
     // ---- conveniences that assert fmi2OK

@@ -172,7 +172,8 @@ def _print_summary(s):
     print(f"{s['label']}: {s['run']} runs ok, {s['failed']} failed, {s['skipped']} skipped; "
           f"{s['workers']} workers; setup {s['setup_s']:.1f} s, sweep {s['sweep_s']:.1f} s, "
           f"total {s['wall_s']:.1f} s; {s['rate']:.1f} runs/s; "
-          f"FMU {s['fmu_ms_mean']:.2f} ms/run on average" if s["run"] else
+          f"FMU {s['fmu_ms_mean']:.2f} ms/run ({s['fmu_cpu_ms_mean']:.2f} ms CPU) on average"
+          if s["run"] else
           f"{s['label']}: {s['failed']} points failed")
 
 
@@ -242,28 +243,37 @@ def cmd_bench(args):
     import platform
     main, _ = paper_points()
     _check_fmu(args.fmu)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
     t0 = time.perf_counter()
     s = E.run_points(main, _cfg(args, STATS), args.out, args.fmu, scheduler=args.scheduler,
                      workers=args.workers, chunk=args.chunk, fresh=True, serial=args.serial,
                      quiet=args.quiet, label="bench")
     wall = time.perf_counter() - t0
     n = s["run"]
-    cpu_bound = s["fmu_cpu_s"] / s["workers"]
+    w = s["workers"]
+    cpu_bound = s["fmu_cpu_s"] / w
     print()
     print(f"bench: full paper sweep, {len(main)} runs of {args.stop_time:g} s at tolerance "
-          f"{args.tolerance:g} ({s['workers']} workers, {s['chunk']} points a task)")
+          f"{args.tolerance:g} ({w} workers, {s['chunk']} points a task); load average "
+          f"before the run {load:.2f}")
     print(f"bench: {n} ok, {s['failed']} failed")
     print(f"bench: total wall time {wall:.1f} s (cluster start {s['setup_s']:.1f} s + "
           f"sweep {s['sweep_s']:.1f} s)")
     print(f"bench: {n / wall:.1f} runs/s overall, {s['rate']:.1f} runs/s during the sweep")
-    print(f"bench: FMU time {s['fmu_ms_mean']:.2f} ms/run (mean, measured inside the workers); "
-          f"{s['fmu_cpu_s']:.1f} s of FMU time in all = {cpu_bound:.1f} s on {s['workers']} "
-          f"workers if perfectly parallel: the FMU alone is {100 * cpu_bound / wall:.0f} % of "
-          f"the wall time")
+    print(f"bench: FMU per run, measured inside the workers: {s['fmu_ms_mean']:.2f} ms wall, "
+          f"{s['fmu_cpu_ms_mean']:.2f} ms CPU")
+    print(f"bench: FMU CPU time in all {s['fmu_cpu_s']:.1f} s = {cpu_bound:.1f} s on {w} "
+          f"workers if perfectly parallel ({100 * cpu_bound / wall:.0f} % of the wall time): "
+          + ("the FMU is the bottleneck" if cpu_bound > 0.8 * wall else
+             "the rest is overhead or other processes on the machine"))
+    if load > 0.5:
+        print(f"bench: note: the machine was busy before the run (load {load:.2f}); other "
+              f"processes share the cores, so the wall time is pessimistic")
     verdict = "MET" if wall < 60 else "MISSED"
     print(f"bench: target < 60 s: {verdict}")
     rec = dict(s, total_wall_s=wall, overall_rate=n / wall, fmu_bound_s=cpu_bound,
                target_s=60.0, met=wall < 60, cpus=os.cpu_count(), python=platform.python_version(),
+               loadavg_1min_before=load,
                command="sweep.py bench" + (f" --tolerance {args.tolerance:g}"
                                             if args.tolerance != 1e-6 else ""),
                when=time.strftime("%Y-%m-%d %H:%M:%S"))

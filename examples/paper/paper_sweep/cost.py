@@ -30,33 +30,35 @@ def measure(fmu, tolerances, n_points, stop_time=20.0, ref_tol=None):
     def sweep(tol):
         cfg = {"tolerance": tol, "stop_time": stop_time, "overrides": {}, "stats": STATS}
         runner.run(cfg, *pts[0])            # warm-up (page faults, caches)
-        vals, ms, nfev = [], [], []
+        vals, ms, cpu, nfev = [], [], [], []
         t0 = time.perf_counter()
         for p in pts:
             v, c, w = runner.run(cfg, *p)
             vals.append(v)
-            ms.append(w * 1e3)
+            ms.append(w[0] * 1e3)
+            cpu.append(w[1] * 1e3)
             nfev.append(c[0])
         total = time.perf_counter() - t0
-        return vals, ms, nfev, total
+        return vals, ms, cpu, nfev, total
 
     ref = None
     if ref_tol is not None:
-        ref, ms, nfev, total = sweep(ref_tol)
+        ref, ms, cpu, nfev, total = sweep(ref_tol)
         print(f"cost: reference tolerance {ref_tol:g}: {statistics.mean(ms):.2f} ms/run")
     print(f"cost: {len(pts)} grid points (random sample of the paper grid), {stop_time:g} s runs, "
           f"one FMU2Slave, fmi2Reset between runs")
-    print(f"{'tolerance':>10} {'ms/run':>8} {'median':>8} {'max':>8} {'nfev/run':>9} "
+    print(f"{'tolerance':>10} {'ms/run':>8} {'CPU ms':>8} {'median':>8} {'max':>8} {'nfev/run':>9} "
           f"{'us/nfev':>8} {'6845 runs / 2 cores':>20}" + ("   max rel. error of the statistics"
                                                              if ref else ""))
     for tol in tolerances:
-        vals, ms, nfev, total = sweep(tol)
+        vals, ms, cpu, nfev, total = sweep(tol)
         per = total / len(pts)
         rec = {"tolerance": tol, "ms_per_run": per * 1e3, "ms_median": statistics.median(ms),
-               "ms_max": max(ms), "nfev_per_run": statistics.mean(nfev),
+               "ms_max": max(ms), "cpu_ms_per_run": statistics.mean(cpu),
+               "nfev_per_run": statistics.mean(nfev),
                "us_per_nfev": per * 1e6 / statistics.mean(nfev),
                "full_sweep_2cores_s": 6845 * per / 2}
-        line = (f"{tol:>10g} {per * 1e3:>8.2f} {rec['ms_median']:>8.2f} {rec['ms_max']:>8.2f} "
+        line = (f"{tol:>10g} {per * 1e3:>8.2f} {rec['cpu_ms_per_run']:>8.2f} {rec['ms_median']:>8.2f} {rec['ms_max']:>8.2f} "
                 f"{rec['nfev_per_run']:>9.0f} {rec['us_per_nfev']:>8.3f} "
                 f"{rec['full_sweep_2cores_s']:>18.1f} s")
         if ref:

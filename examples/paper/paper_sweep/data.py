@@ -15,10 +15,10 @@ CORNER_NAMES = {"fl": "front left", "fr": "front right", "rl": "rear left", "rr"
 # statistic -> (scale to the plotted unit, unit, label)
 UNITS = {
     "z_s_max": (1e3, "mm", "max |Z_s|"),
-    "phi_max": (180 / math.pi, "deg", "max |phi|"),
-    "theta_max": (180 / math.pi, "deg", "max |theta|"),
-    "a_z_s_rms": (1.0, "m/s²", "RMS of Z_s''"),
-    **{f"z_u_max_{c}": (1e3, "mm", f"max |Z_u,{c}|") for c in CORNERS},
+    "phi_max": (180 / math.pi, "deg", "max |φ|"),
+    "theta_max": (180 / math.pi, "deg", "max |θ|"),
+    "a_z_s_rms": (1.0, "m/s²", "RMS of Z̈_s"),
+    **{f"z_u_max_{c}": (1e3, "mm", "max |Z_u|") for c in CORNERS},
 }
 
 

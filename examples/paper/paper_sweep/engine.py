@@ -5,7 +5,9 @@ from __future__ import annotations
 import logging
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -94,7 +96,8 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
     summary = {"label": label, "points": len(points), "skipped": len(points) - len(todo),
                "run": 0, "failed": 0, "tolerance": cfg["tolerance"],
                "stop_time": cfg["stop_time"], "overrides": cfg["overrides"],
-               "fmu_sha256": sha, "_fmu_ms": 0.0}
+               "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
+               "loadavg_before": _loadavg()}
     note = (f"{label}: {len(points)} points, {summary['skipped']} already in {store.path}, "
             f"{len(todo)} to run")
     cluster = client = None
@@ -103,6 +106,7 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
             if not quiet:
                 print(note, file=sys.stderr)
             summary.pop("_fmu_ms")
+            summary.pop("_fmu_cpu_ms")
             summary.update(wall_s=time.perf_counter() - t_begin, sweep_s=0.0, rate=0.0)
             return summary
         if serial:
@@ -131,8 +135,17 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
                 where = f"cluster {scheduler} ({len(info['workers'])} workers, {n_workers} threads)"
             else:
                 n_workers = workers or default_workers()
-                cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
+                # the worker processes inherit an ignored SIGINT: Ctrl-C then
+                # stops only this client, which saves and shuts them down
+                main = threading.current_thread() is threading.main_thread()
+                old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+                try:
+                    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1,
+                                           processes=True, dashboard_address=None,
+                                           silence_logs=logging.ERROR)
+                finally:
+                    if main:
+                        signal.signal(signal.SIGINT, old)
                 client = Client(cluster)
                 where = f"LocalCluster ({n_workers} workers x 1 thread)"
             t_ready = time.perf_counter()
@@ -140,17 +153,23 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
             fmu_future = client.scatter(fmu_bytes, broadcast=True)
             bar = Progress(len(todo), note + f" on {where}, {chunk} points a task", quiet)
             try:
-                futures = [client.submit(W.run_chunk, fmu_future, sha, cfg, c, pure=False,
-                                         key=f"fullcar-{label}-{i}-{os.getpid()}-{time.time_ns()}")
-                           for i, c in enumerate(_chunks(todo, chunk))]
+                tag = f"fullcar-{label}-{os.getpid()}-{time.time_ns()}"
+                futures, sizes = [], {}
+                for i, c in enumerate(_chunks(todo, chunk)):
+                    f = client.submit(W.run_chunk, fmu_future, sha, cfg, c, pure=False,
+                                      key=f"{tag}-{i}")
+                    futures.append(f)
+                    sizes[f.key] = len(c)
                 for fut in as_completed(futures):
                     try:
                         rows = fut.result()
                     except Exception as e:   # noqa: BLE001 - a lost task fails its points only
                         if isinstance(e, (KeyError, ValueError)) and "--set" in str(e):
                             raise
-                        summary["failed"] += 1
-                        print(f"\n{label}: a task failed: {type(e).__name__}: {e}", file=sys.stderr)
+                        summary["failed"] += sizes[fut.key]
+                        bar.update(sizes[fut.key], summary["failed"])
+                        print(f"\n{label}: a task of {sizes[fut.key]} points failed: "
+                              f"{type(e).__name__}: {e}", file=sys.stderr)
                         continue
                     finally:
                         fut.release()
@@ -161,8 +180,12 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
         summary.update(workers=n_workers, chunk=chunk, setup_s=t_ready - t_begin,
                        sweep_s=t_end - t_ready, wall_s=t_end - t_begin,
                        rate=summary["run"] / (t_end - t_ready) if t_end > t_ready else 0.0)
-        summary["fmu_ms_mean"] = (summary.pop("_fmu_ms") / summary["run"]) if summary["run"] else None
-        summary["fmu_cpu_s"] = (summary["fmu_ms_mean"] or 0) * summary["run"] / 1e3
+        n = summary["run"]
+        summary["fmu_ms_mean"] = (summary.pop("_fmu_ms") / n) if n else None
+        summary["fmu_cpu_ms_mean"] = (summary.pop("_fmu_cpu_ms") / n) if n else None
+        summary["fmu_wall_s"] = (summary["fmu_ms_mean"] or 0) * n / 1e3
+        summary["fmu_cpu_s"] = (summary["fmu_cpu_ms_mean"] or 0) * n / 1e3
+        summary["loadavg_after"] = _loadavg()
         store.log_run(summary)
         return summary
     except KeyboardInterrupt:
@@ -175,6 +198,13 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _loadavg():
+    try:
+        return list(os.getloadavg())
+    except OSError:
+        return None
 
 
 def _accepts_n_workers(client):
@@ -190,8 +220,8 @@ def _account(summary, store, rows, bar):
     bad = len(rows) - ok
     summary["run"] += ok
     summary["failed"] += bad
-    summary["_fmu_ms"] += sum(r.get("fmu_ms", 0.0) for r in rows
-                                                            if r.get("status") == "ok")
+    summary["_fmu_ms"] += sum(r.get("fmu_ms", 0.0) for r in rows if r.get("status") == "ok")
+    summary["_fmu_cpu_ms"] += sum(r.get("fmu_cpu_ms", 0.0) for r in rows if r.get("status") == "ok")
     if bad:
         for r in rows:
             if r.get("status") != "ok":

@@ -32,14 +32,15 @@ def _unit(stat):
     return UNITS[stat][1]
 
 
-def _levels(arrays, n=16):
+def _levels(arrays, n=24):
     vals = np.concatenate([a[np.isfinite(a)].ravel() for a in arrays if a.size])
     if vals.size == 0:
         return None
     lo, hi = float(vals.min()), float(vals.max())
     if hi - lo < 1e-12 * max(1.0, abs(hi)):
         hi = lo + max(1e-9, 1e-3 * abs(lo))
-    return np.linspace(lo, hi, n)
+    from matplotlib.ticker import MaxNLocator
+    return MaxNLocator(nbins=n, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
 
 
 def _map_axes(ax, title):
@@ -114,6 +115,19 @@ def fig2(R, path):
     return path
 
 
+def _coincide_note(R, stats, sig):
+    """' (all curves coincide ...)' when every sigma gives the same values."""
+    if len(sig) < 2:
+        return ""
+    for st in stats:
+        ref = R.line(st, "beta", sigma=sig[0], alpha=0.0)[1]
+        for s in sig[1:]:
+            y = R.line(st, "beta", sigma=s, alpha=0.0)[1]
+            if y.shape != ref.shape or np.nanmax(np.abs(y - ref)) > 1e-12:
+                return ""
+    return "\n(the curves of all σ coincide: with the same road left and right the bar is never twisted)"
+
+
 def fig5(R, path):
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
@@ -130,7 +144,7 @@ def fig5(R, path):
         ax.legend(fontsize=8)
     axes[0].set_title("Vertical chassis displacement")
     axes[1].set_title("Roll (identically 0 at α = 0: left = right)")
-    fig.suptitle("Fig. 5: influence of β at α = 0")
+    fig.suptitle("Fig. 5: influence of β at α = 0" + _coincide_note(R, ["z_s_max"], sig))
     fig.savefig(path)
     plt.close(fig)
     return path
@@ -160,7 +174,7 @@ def wheel_figs(R, folder, first_number=6):
 
 def fig10(R, path):
     plt = _plt()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True, sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True)
     sig = [s for s in R.sigmas() if len(R.values("beta", sigma=s, alpha=0.0)) >= 3]
     for c, ax in zip(CORNERS, axes.ravel()):
         st = f"z_u_max_{c}"
@@ -174,7 +188,8 @@ def fig10(R, path):
         ax.set_ylabel(f"max |Z_u| [mm]")
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Fig. 10: influence of β on the wheel displacements, α = 0")
+    fig.suptitle("Fig. 10: influence of β on the wheel displacements, α = 0"
+                 + _coincide_note(R, [f"z_u_max_{c}" for c in CORNERS], sig))
     fig.savefig(path)
     plt.close(fig)
     return path

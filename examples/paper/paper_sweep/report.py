@@ -2,7 +2,8 @@
 
 Every number in the report is computed here from the results folder (the
 main sweep in results.csv, and when present the ground-contact check in
-contact/ and the settling check in settle/); nothing is typed in by hand.
+contact/ and the settling check in settle/); the only number typed in by
+hand is the labelled reference check of the settling section.
 Maps are compared on the unique cells alpha, beta in 0..350 deg (360 deg is
 the same road as 0 deg and would count twice).
 """
@@ -65,6 +66,12 @@ class Maps:
     def mesh(self, sigma=0.0):
         a, b, _ = self(self.R.stats[0], sigma)
         return np.meshgrid(a, b)
+
+
+def _argmax_cell(M, stat, sigma):
+    a, b, z = M(stat, sigma)
+    i, j = np.unravel_index(int(np.argmax(z)), z.shape)
+    return float(a[j]), float(b[i])
 
 
 def _compare(M, stat, s, base=0.0):
@@ -138,8 +145,9 @@ def claims(R: Results, contact: Results | None, settle: Results | None):
                          PARTLY if ok else FAILS,
                          f"Over the (α, β) plane, against σ = 0 (mean {_mm(cs[1.0]['mean0'])}): "
                          + ev + ". Not at α = 0, where the bar does nothing (claim 1).",
-                         "The reduction is real but modest in the mean; it is large at the peak "
-                         "(the resonant cells near β = 0°/360°, α ≈ 250°-280°)."))
+                         "The reduction is modest in the mean and large at the worst cell, which "
+                         "is at (α, β) = ({:g}°, {:g}°) without bar.".format(
+                             *_argmax_cell(M, "z_s_max", 0.0))))
 
     # -- Fig. 4 ---------------------------------------------------------------
     if have_maps:
@@ -375,13 +383,14 @@ def _contact_claim(C: Results):
         ev += (" At α = β = 0 all four wheels are off together "
                + ", ".join(f"{_pct(r['all_off'])}" for r in sorted(a0, key=lambda r: r["sigma"]))
                + " of the time for σ = " + ", ".join(_sig(r["sigma"]) for r in sorted(a0, key=lambda r: r["sigma"])) + ".")
+    some = sum(1 for r in C.rows if max(r[f"off_{c}"] for c in CORNERS) > 0)
     return Claim(19, "concl.", "With the bar there is always a wheel in contact with the ground.",
                  HOLDS if ok else FAILS, ev,
                  "The model is written about static equilibrium and its linear tire can pull; "
                  "a wheel is counted off the ground when its tire is stretched by more than its "
-                 "static load m_s g (b or a)/(a + b)/2 + m_u g (g = 9.80665 m/s²). With an 8 cm "
-                 "square wave at 9.67 Hz, near the wheel-hop frequency, the wheels leave the "
-                 "ground in every run.")
+                 "static load m_s g (b or a)/(a + b)/2 + m_u g (g = 9.80665 m/s²). With the 8 cm "
+                 "square wave at 9.67 Hz (the wheel-hop frequency is about 11.6 Hz) some wheel "
+                 f"leaves the ground in {some} of the {len(C.rows)} checked runs.")
 
 
 def _settle_section(R: Results, S: Results):
@@ -398,7 +407,9 @@ def _settle_section(R: Results, S: Results):
     n = len(rel[S.stats[0]])
     if not n:
         return []
-    lines.append(f"The same {n} points (σ ∈ {{{', '.join(_sig(s) for s in S.sigmas())}}}, α, β on a 45° "
+    al = S.values("alpha")
+    step = f"{al[1] - al[0]:g}°" if len(al) > 1 else "one-point"
+    lines.append(f"The same {n} points (σ ∈ {{{', '.join(_sig(s) for s in S.sigmas())}}}, α, β on a {step} "
                  f"grid) were rerun for {S.config['stop_time']:g} s with the window [{t0:g}, "
                  f"{S.config['stop_time']:g}] s. Change of each statistic against the [10, 20] s window:")
     lines.append("")
@@ -431,6 +442,26 @@ def _settle_section(R: Results, S: Results):
             lines.append(f"| `{st}` | {_sig(s)} | {_chg(vals[0])} | {_chg(vals[1])} |")
     lines.append("")
     return lines
+
+
+def _drift_lines(R: Results, S: Results):
+    ch = []
+    for r in S.rows:
+        base = R.by_key.get((round(r["sigma"], 9), round(r["alpha"], 9), round(r["beta"], 9)))
+        if base is not None and base["z_s_max"] > 0:
+            ch.append((r["z_s_max"] / base["z_s_max"] - 1, r, base))
+    if not ch:
+        return []
+    ch.sort(key=lambda x: -abs(x[0]))
+    big = ", ".join(f"σ = {_sig(r['sigma'])}, (α, β) = ({r['alpha']:g}°, {r['beta']:g}°): "
+                    f"{_mm(b['z_s_max'])} → {_mm(r['z_s_max'])}" for _, r, b in ch[:4])
+    return [f"Largest changes of max |Z_s|: {big}. These cells have not reached their permanent "
+            "regime at 20 s; the paper's 20 s runs share this. It is the model's dynamics, not a "
+            "solver artefact: checked by hand for σ = 0, (α, β) = (250°, 0°) against the "
+            "independent scipy reference of tests/python/reference.py (rtol 1e-10), which gives "
+            "max |Z_s| = 71.08 mm over [10, 20] s and 136.10 mm over [40, 60] s, as the FMU does. "
+            "The verdicts above compare like with like (the same window for every σ); the table "
+            "shows whether the σ trends survive in the later window."]
 
 
 def _means_table(R: Results):
@@ -535,9 +566,7 @@ def write(folder):
     L.append("")
     if settle is not None and len(settle):
         L.extend(_settle_section(R, settle))
-        L.append("Some cells are still drifting at 20 s (a slow growth towards a larger heave "
-                 "oscillation near β = 0°/360°), so the paper's 20 s runs do not reach a permanent "
-                 "regime everywhere; the verdicts above compare like with like (same window for every σ).")
+        L.extend(_drift_lines(R, settle))
     else:
         L.append("The settling check (settle/) was not run.")
     L.append("")
@@ -552,20 +581,24 @@ def write(folder):
     for r in runs[-3:]:
         if r.get("run"):
             L.append(f"- `{r['label']}`: {r['run']} runs in {r['sweep_s']:.1f} s on {r.get('workers')} "
-                     f"workers ({r['rate']:.1f} runs/s; FMU {r['fmu_ms_mean']:.1f} ms/run inside the "
-                     f"workers; cluster start {r['setup_s']:.1f} s).")
+                     f"workers ({r['rate']:.1f} runs/s; FMU {r['fmu_ms_mean']:.1f} ms/run wall, "
+                     f"{r.get('fmu_cpu_ms_mean') or math.nan:.1f} ms/run CPU inside the workers; "
+                     f"cluster start {r['setup_s']:.1f} s).")
     if bench:
         b = bench[-1]
         L.append(f"- Benchmark (`{b.get('command', 'sweep.py bench')}`, {b.get('when', '')}): {b['run']} runs, "
                  f"total wall time {b['total_wall_s']:.1f} s ({b['overall_rate']:.1f} runs/s; sweep "
                  f"{b['sweep_s']:.1f} s at {b['rate']:.1f} runs/s after a {b['setup_s']:.1f} s cluster "
-                 f"start); FMU {b['fmu_ms_mean']:.2f} ms/run, i.e. {b['fmu_bound_s']:.1f} s of the wall "
-                 f"time is FMU work on {b['workers']} workers. Target < 60 s: "
+                 f"start); FMU {b['fmu_ms_mean']:.2f} ms/run wall, {b.get('fmu_cpu_ms_mean', math.nan):.2f} "
+                 f"ms/run CPU, i.e. {b['fmu_bound_s']:.1f} s of FMU CPU work per worker "
+                 f"({b['workers']} workers); load average before the run "
+                 f"{b.get('loadavg_1min_before', math.nan):.2f}. Target < 60 s: "
                  f"{'met' if b['met'] else 'missed'}.")
     if cost:
         for r in cost["runs"]:
             line = (f"- FMU alone (`sweep.py cost`, one FMU2Slave, no Dask, {cost['points']} grid "
-                    f"points): tolerance {r['tolerance']:g}: {r['ms_per_run']:.2f} ms/run, "
+                    f"points): tolerance {r['tolerance']:g}: {r['ms_per_run']:.2f} ms/run "
+                    f"({r.get('cpu_ms_per_run', math.nan):.2f} ms CPU), "
                     f"{r['nfev_per_run']:.0f} RHS evaluations/run")
             if "rel_error_vs_reference" in r:
                 e = r["rel_error_vs_reference"]

@@ -4,7 +4,7 @@ arrive, so an interrupted sweep keeps everything finished so far.
 Layout of the output folder::
 
     results.csv   sigma, alpha, beta, <statistics>, solver_nfev, solver_steps,
-                  fmu_ms, worker, message, status
+                  fmu_ms, fmu_cpu_ms, worker, message, status
     sweep.json    the configuration the rows were made with (FMU digest,
                   tolerance, stop time, overrides, statistics)
     runs.json     one entry per `run` (points, wall time, rate), for the report
@@ -23,7 +23,7 @@ import math
 import os
 from pathlib import Path
 
-TAIL = ["solver_nfev", "solver_steps", "fmu_ms", "worker", "message", "status"]
+TAIL = ["solver_nfev", "solver_steps", "fmu_ms", "fmu_cpu_ms", "worker", "message", "status"]
 KEYS = ["sigma", "alpha", "beta"]
 
 

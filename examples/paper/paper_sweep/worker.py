@@ -124,12 +124,12 @@ class Runner:
         return prep
 
     def run(self, cfg: dict, sigma: float, alpha: float, beta: float):
-        """One point: (list of statistics, [nfev, steps], wall seconds)."""
+        """One point: (statistics, [nfev, steps], (wall s, CPU s of this thread))."""
         self.messages.clear()
         real, integer, boolean, swept, stats, counters = self._prepare(cfg)
         s = self.slave
         t_stop = float(cfg["stop_time"])
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
         s.enterInitializationMode()
         if real:
@@ -143,9 +143,9 @@ class Runner:
         s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_stop)
         values = s.getReal(stats)
         count = s.getInteger(counters)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         s.reset()
-        return values, count, wall
+        return values, count, (wall, cpu)
 
     def start_value(self, name, cfg):
         if name in cfg["overrides"]:
@@ -174,7 +174,7 @@ class Runner:
         t_stop = float(cfg["stop_time"])
         t_on = self.start_value("stats_t_start", cfg)
         h = float(cfg.get("sample", 1e-3))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
         s.enterInitializationMode()
         if real:
@@ -208,10 +208,10 @@ class Runner:
                 min_contact = c
             step(currentCommunicationPoint=t_on + k * h, communicationStepSize=h)
         count = s.getInteger(counters)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         s.reset()
         values = [x / n for x in off] + [all_off / n, float(min_contact), tmax]
-        return values, count, wall
+        return values, count, (wall, cpu)
 
     def close(self):
         try:
@@ -291,7 +291,8 @@ def run_chunk(fmu, sha: str, cfg: dict, points):
                 values, count, wall = r.run(cfg, sigma, alpha, beta)
             row.update(zip(cfg["stats"], values))
             row.update(zip(COUNTERS, count))
-            row["fmu_ms"] = wall * 1e3
+            row["fmu_ms"] = wall[0] * 1e3
+            row["fmu_cpu_ms"] = wall[1] * 1e3
             row["status"] = "ok"
             row["message"] = ""
         except Exception as e:   # noqa: BLE001 - one bad point must not end the sweep
