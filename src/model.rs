@@ -307,6 +307,15 @@ impl Car {
         }
     }
 
+    /// u-dot_j of one corner (SPEC 1.1).
+    #[inline]
+    pub fn deflection_rate(&self, x: &[f64; NX], j: usize) -> f64 {
+        let c_th = sin_cos(x[THETA]).1;
+        let c_ph = sin_cos(x[PHI]).1;
+        x[Z_S + VEL] + self.lambda[j] * c_th * x[THETA + VEL] + self.rho_half_s[j] * c_ph * x[PHI + VEL]
+            - x[Z_U + j + VEL]
+    }
+
     /// Time derivatives of the deflection rates, d(u-dot_j)/dt, from the state
     /// and its derivative: used to refine the time of a damper reversal.
     pub fn deflection_accels(&self, x: &[f64], dx: &[f64]) -> [f64; 4] {

@@ -511,12 +511,6 @@ impl Sim {
         })
     }
 
-    fn first_reversal_now(&self) -> Option<(f64, [bool; 4])> {
-        let mut du = [0.0; 4];
-        self.car.deflection_rates(&self.ode.y[..NX], &mut du);
-        self.first_reversal(&du)
-    }
-
     /// One solver step towards `limit` with the current right-hand side.
     fn solver_step(&mut self, limit: f64) -> Result<f64, SolverError> {
         let plant = Self::plant(
@@ -673,11 +667,19 @@ impl Sim {
         let h_proposal = self.ode.h;
         let probe = self.cfg.damper_events;
         let (mut h_taken, provisional) = self.solver_step_probed(limit, probe)?;
-        if provisional && self.first_reversal_now().is_none() {
+        let mut du = [0.0; 4];
+        let mut reversal = None;
+        if self.cfg.damper_events {
+            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+            reversal = self.first_reversal(&du);
+        }
+        if provisional && reversal.is_none() {
             // the large error was not a reversal after all: step as usual
             self.ode.undo_last_step();
             self.ode.h = h_taken;
             h_taken = self.solver_step(limit)?;
+            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+            reversal = self.first_reversal(&du);
         }
         if self.edge_pending && self.ode.t < limit {
             self.h_after_edge = h_taken;
@@ -685,9 +687,7 @@ impl Sim {
         }
         let mut fresh = [false; 4];
         if self.cfg.damper_events {
-            let mut du = [0.0; 4];
-            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
-            if let Some((t_root, corners)) = self.first_reversal(&du) {
+            if let Some((t_root, corners)) = reversal {
                 let (_, h_tentative) = self.ode.last_step();
                 self.ode.undo_last_step();
                 if t_root > t_end {
@@ -914,14 +914,8 @@ impl Sim {
         let mut roots = [f64::INFINITY; 4];
         for j in 0..4 {
             if !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let g = |t: f64| {
-                    let y = self.ode.dense(t);
-                    let mut d = [0.0; 4];
-                    car.deflection_rates(&y[..NX], &mut d);
-                    d[j]
-                };
+                let g = |t: f64| du_dense(car, &self.ode, j, t);
                 let root = find_root(&g, t_old, t_old + h, !self.du_sign[j]);
-                // a root at the very end of the step is already where it should be
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
                 let sliver = 1e-9 * h + 1e-13 * (1.0 + t_old.abs());
@@ -1030,6 +1024,17 @@ fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
         }
         max[k] = m;
     }
+}
+
+/// u-dot_j at time t of the last step's dense output, from the six
+/// components it needs (the root function of the reversal events).
+#[inline]
+fn du_dense(car: &Car, ode: &Dopri5<NY>, j: usize, t: f64) -> f64 {
+    let mut x = [0.0; NX];
+    for i in [PHI, THETA, Z_S + VEL, PHI + VEL, THETA + VEL, Z_U + j + VEL] {
+        x[i] = ode.dense_component(i, t);
+    }
+    car.deflection_rate(&x, j)
 }
 
 /// Maxima over [a, b] inside the last t-step of `ode`: the value at b and
