@@ -312,7 +312,9 @@ impl Car {
     pub fn deflection_rate(&self, x: &[f64; NX], j: usize) -> f64 {
         let c_th = sin_cos(x[THETA]).1;
         let c_ph = sin_cos(x[PHI]).1;
-        x[Z_S + VEL] + self.lambda[j] * c_th * x[THETA + VEL] + self.rho_half_s[j] * c_ph * x[PHI + VEL]
+        x[Z_S + VEL]
+            + self.lambda[j] * c_th * x[THETA + VEL]
+            + self.rho_half_s[j] * c_ph * x[PHI + VEL]
             - x[Z_U + j + VEL]
     }
 

@@ -66,13 +66,16 @@ def measure(fmu, tolerances, n_points, stop_time=20.0, ref_tol=None):
             for k, name in enumerate(STATS):
                 e = [abs(v[k] - r[k]) / max(abs(r[k]), 1e-12) for v, r in zip(vals, ref)
                      if abs(r[k]) > 1e-9]
+                ea = [abs(v[k] - r[k]) for v, r in zip(vals, ref)]
                 errs[name] = {"max": max(e) if e else 0.0,
-                              "median": statistics.median(e) if e else 0.0}
+                              "median": statistics.median(e) if e else 0.0,
+                              "max_abs": max(ea)}
             rec["rel_error_vs_reference"] = errs
             rec["reference_tolerance"] = ref_tol
             worst = max(errs, key=lambda n: errs[n]["max"])
             med = statistics.median([errs[n]["median"] for n in errs])
-            line += f"   {errs[worst]['max']:.1e} ({worst}); median {med:.1e}"
+            line += (f"   {errs[worst]['max']:.1e} ({worst}, abs {errs[worst]['max_abs']:.1e}); "
+                     f"median {med:.1e}")
         print(line)
         out["runs"].append(rec)
     runner.close()

@@ -593,7 +593,9 @@ def write(folder):
                  f"ms/run CPU, i.e. {b['fmu_bound_s']:.1f} s of FMU CPU work per worker "
                  f"({b['workers']} workers); load average before the run "
                  f"{b.get('loadavg_1min_before', math.nan):.2f}. Target < 60 s: "
-                 f"{'met' if b['met'] else 'missed'}.")
+                 f"{'met' if b['met'] else 'missed'}."
+                 + ("" if b.get("fmu_sha256") == cfg["fmu_sha256"] else
+                    f" (Measured on another FMU build, `{str(b.get('fmu_sha256'))[:16]}…`.)"))
     if cost:
         for r in cost["runs"]:
             line = (f"- FMU alone (`sweep.py cost`, one FMU2Slave, no Dask, {cost['points']} grid "
@@ -603,8 +605,12 @@ def write(folder):
             if "rel_error_vs_reference" in r:
                 e = r["rel_error_vs_reference"]
                 worst = max(e, key=lambda n: e[n]["max"])
+                med = float(np.median([e[n]["median"] for n in e]))
                 line += (f"; statistics against tolerance {r['reference_tolerance']:g}: worst "
-                         f"{e[worst]['max']:.1e} (`{worst}`)")
+                         f"relative error {e[worst]['max']:.1e} (`{worst}`, absolute "
+                         f"{e[worst].get('max_abs', math.nan):.1e}), median {med:.1e}")
+            if cost.get("fmu_sha256") != cfg["fmu_sha256"]:
+                line += f" (another FMU build, `{str(cost.get('fmu_sha256'))[:16]}…`)"
             L.append(line + ".")
     L.append("")
     path = folder / "report.md"
