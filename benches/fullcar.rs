@@ -47,7 +47,7 @@ impl Method {
             ..Config::default()
         };
         match self {
-            Method::Substituted => {}
+            Method::Substituted => c.sqrt_substitution = true,
             Method::Located => c.sqrt_substitution = false,
             Method::Plain => c.damper_events = false,
             Method::Rk4(h) => {
