@@ -118,7 +118,7 @@ impl EdgeTracker {
         for j in 0..4 {
             e.n[j] = r.i64()?;
             e.next[j] = r.f64()?;
-            if e.next[j].is_nan() {
+            if !e.next[j].is_finite() {
                 return Err(BlobError::Invalid("road edge time"));
             }
         }
@@ -162,11 +162,19 @@ impl Ramp {
     }
 
     pub fn load(r: &mut Reader) -> Result<Ramp, BlobError> {
-        Ok(Ramp {
+        let ramp = Ramp {
             value: r.f64()?,
             slope: r.f64()?,
             t0: r.f64()?,
-        })
+        };
+        if [ramp.value, ramp.slope, ramp.t0]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            Ok(ramp)
+        } else {
+            Err(BlobError::Invalid("input value"))
+        }
     }
 
     pub fn constant(value: f64) -> Ramp {

@@ -47,6 +47,9 @@ pub struct Config {
     pub damper_events: bool,
     /// take the steps next to a reversal in r = sqrt|t - t*| (with damper_events)
     pub sqrt_substitution: bool,
+    /// with the square-wave road, let the solver step past communication
+    /// points and read them from its dense output
+    pub look_ahead: bool,
     /// initial positions and velocities, in state order
     pub x0: [f64; NX],
     /// relative and absolute tolerance (fmi2SetupExperiment)
@@ -64,6 +67,7 @@ impl Default for Config {
             rk4_step: 1e-3,
             damper_events: true,
             sqrt_substitution: false,
+            look_ahead: true,
             x0: [0.0; NX],
             tolerance: 1e-6,
         }
@@ -392,9 +396,23 @@ impl Sim {
         sim.inputs_changed = r.bool()?;
         sim.started = r.bool()?;
         let square = sim.cfg.road_mode == RoadMode::SquareWave as i32;
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let scalars = [
+            sim.h_after_edge,
+            sim.h_pre,
+            sim.h_post,
+            sim.t_now,
+            sim.tracked_to,
+        ];
         if sim.edges.is_some() != (square && sim.started)
-            || !sim.t_now.is_finite()
+            || !finite(&scalars)
+            || scalars[..3].iter().any(|&h| h < 0.0)
+            || !finite(&sim.x_now)
+            || !finite(&sim.stats.max)
+            || sim.stats.max.iter().any(|&m| m < 0.0)
+            || !finite(&sim.road_seg)
             || sim.ode.t < sim.t_now
+            || sim.tracked_to > sim.ode.t
         {
             return Err(BlobError::Invalid("run state"));
         }
@@ -563,8 +581,10 @@ impl Sim {
         if t_end <= self.t_now {
             return Ok(());
         }
-        let look_ahead =
-            self.cfg.method() == Method::Dopri5 && self.edges.is_some() && !self.inputs_changed;
+        let look_ahead = self.cfg.look_ahead
+            && self.cfg.method() == Method::Dopri5
+            && self.edges.is_some()
+            && !self.inputs_changed;
         self.inputs_changed = false;
         let mut steps = 0u64;
         loop {

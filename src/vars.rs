@@ -59,6 +59,21 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    /// Every value an output can show is finite.
+    pub fn is_finite(&self) -> bool {
+        let s = &self.stats;
+        [self.t, self.m_bar, s.a_z_s_rms]
+            .iter()
+            .chain(&self.x)
+            .chain(&self.acc)
+            .chain(&self.road)
+            .chain(&self.defl)
+            .chain(&self.f_tire)
+            .chain(&self.dx)
+            .chain(&s.max)
+            .all(|v| v.is_finite())
+    }
+
     pub fn of(sim: &Sim) -> Snapshot {
         let (f, dx) = sim.forces();
         let mut x = [0.0; NX];
@@ -271,6 +286,13 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
                 set: |c, v| c.sqrt_substitution = v != 0.0,
             },
             ..param!("sqrt_substitution", "", None, None, "With damper_events: integrate the steps next to a reversal t* in r = sqrt|t - t*|, where the solution is smooth again", car.m_s)
+        }),
+        boolean(Var {
+            access: Access::Param {
+                get: |c| if c.look_ahead { 1.0 } else { 0.0 },
+                set: |c, v| c.look_ahead = v != 0.0,
+            },
+            ..param!("look_ahead", "", None, None, "Square-wave road: the solver may step past communication points and reads them from its dense output (restarting exactly at a point where an input changes); false: every step ends on the next communication point", car.m_s)
         }),
     ]);
     let x0_desc = [

@@ -583,7 +583,7 @@ impl Instance {
         match self.core.sim.advance(t_end) {
             Ok(()) => {
                 let snap = *self.snapshot()?;
-                if snap.x.iter().chain(&snap.acc).any(|v| !v.is_finite()) {
+                if !snap.is_finite() {
                     self.core.mode = Phase::StepFailed;
                     return Err(FmiError::Discard(format!(
                         "the solution is not finite at t = {t_end:?} s"
