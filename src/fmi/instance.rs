@@ -180,6 +180,11 @@ impl Core {
         {
             return Err(BlobError::Invalid("time"));
         }
+        if sim.is_started() && !Snapshot::of(&sim).is_finite() {
+            return Err(BlobError::Invalid(
+                "state (its outputs would not be finite)",
+            ));
+        }
         Ok(Core {
             mode,
             sim,
