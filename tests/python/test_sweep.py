@@ -1,0 +1,155 @@
+"""CI tests of the paper sweep tool (examples/paper/sweep.py).
+
+A handful of points through the real command line and a Dask LocalCluster;
+their statistics must equal single FMPy runs (simulate_fmu, one doStep) of
+the same points exactly, since one instance reused through fmi2Reset must
+behave as a fresh one.  Resume must skip finished points and redo a line cut
+short by an interruption.  An existing cluster given by --scheduler is used
+as it is.  Figures and report are made from a small grid.
+
+Needs target/fmu/FullCar.fmu (conftest.fmu_path) and the venv of
+tools/requirements.txt (dask[distributed], tqdm).
+"""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SWEEP = REPO / "examples" / "paper" / "sweep.py"
+sys.path.insert(0, str(SWEEP.parent))
+
+from paper_sweep import STATS  # noqa: E402
+from paper_sweep.store import ConfigMismatch, Store, read_rows  # noqa: E402
+
+POINTS = [(s, a, b) for s in (0.0, 2.0) for a in (0.0, 90.0) for b in (180.0,)]
+
+
+def sweep(*args, timeout=300):
+    cmd = [sys.executable, str(SWEEP), *map(str, args)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=REPO)
+    assert p.returncode == 0, f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}"
+    return p.stdout + p.stderr
+
+
+def rows_by_point(folder):
+    return {(r["sigma"], r["alpha"], r["beta"]): r for r in read_rows(Path(folder) / "results.csv")}
+
+
+@pytest.fixture(scope="module")
+def single_runs(fmu_unzipped, model_description):
+    """Statistics of each point from its own simulate_fmu call (one 20 s doStep)."""
+    from fmpy import simulate_fmu
+    out = {}
+    for s, a, b in POINTS:
+        res = simulate_fmu(fmu_unzipped, model_description=model_description,
+                           fmi_type="CoSimulation", stop_time=20.0, output_interval=20.0,
+                           relative_tolerance=1e-6, output=STATS,
+                           start_values={"sigma": s, "road_alpha": a, "road_beta": b})
+        out[(s, a, b)] = {n: float(res[n][-1]) for n in STATS}
+    return out
+
+
+@pytest.fixture(scope="module")
+def local_sweep(fmu_path, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep_local")
+    log = sweep("run", "--fmu", fmu_path, "--sigma", "0,2", "--alpha", "0,90", "--beta", "180",
+                "--workers", 2, "--out", out)
+    return out, log
+
+
+def test_local_cluster_equals_single_fmpy_runs(local_sweep, single_runs):
+    out, log = local_sweep
+    assert "LocalCluster (2 workers" in log, log
+    got = rows_by_point(out)
+    assert set(got) == set(POINTS)
+    workers = {r["worker"] for r in got.values()}
+    for p in POINTS:
+        for n in STATS:
+            assert got[p][n] == single_runs[p][n], \
+                f"{p} {n}: sweep {got[p][n]!r} != single FMPy run {single_runs[p][n]!r}"
+    # the FMU itself says a 20 s doStep used the solver (not a stub result)
+    assert all(r["solver_nfev"] > 1000 for r in got.values())
+    assert len(workers) >= 1
+
+
+def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):
+    out, _ = local_sweep
+    folder = tmp_path / "resume"
+    folder.mkdir()
+    for name in ("results.csv", "sweep.json"):
+        (folder / name).write_bytes((out / name).read_bytes())
+    before = rows_by_point(folder)
+
+    # an interruption cut the last line in the middle of a number
+    text = (folder / "results.csv").read_text()
+    lines = text.splitlines(keepends=True)
+    cut = lines[-1][: len(lines[-1]) // 2]
+    (folder / "results.csv").write_text("".join(lines[:-1]) + cut)
+    cut_point = next(p for p in POINTS if ",".join(map(repr, p)) == ",".join(cut.split(",")[:3]))
+
+    # a superset of the grid: only the two new points and the cut one run
+    log = sweep("run", "--fmu", fmu_path, "--sigma", "0,2", "--alpha", "0,90,180", "--beta", "180",
+                "--serial", "--out", folder)
+    assert "6 points, 3 already in" in log and "3 to run" in log, log
+    after = rows_by_point(folder)
+    assert len(after) == 6
+    for p in POINTS:
+        if p != cut_point:   # finished rows are kept as they were, not rerun
+            assert after[p] == before[p]
+    assert after[cut_point]["z_s_max"] == before[cut_point]["z_s_max"]
+    with open(folder / "results.csv", newline="") as fh:
+        assert len(list(csv.reader(fh))) == 7      # header + 6, no stray fragment
+
+    # a second identical call runs nothing
+    log = sweep("run", "--fmu", fmu_path, "--sigma", "0,2", "--alpha", "0,90,180", "--beta", "180",
+                "--serial", "--out", folder)
+    assert "nothing to run" in log, log
+
+
+def test_other_configuration_is_refused(tmp_path):
+    cfg = {"tolerance": 1e-6, "stop_time": 20.0, "overrides": {}, "stats": STATS, "fmu_sha256": "x"}
+    st = Store(tmp_path, cfg)
+    st.append([{"sigma": 0.0, "alpha": 0.0, "beta": 0.0, **{n: 1.0 for n in STATS},
+                "status": "ok", "message": ""}])
+    st.close()
+    with pytest.raises(ConfigMismatch, match="tolerance"):
+        Store(tmp_path, dict(cfg, tolerance=1e-8))
+    Store(tmp_path, dict(cfg, tolerance=1e-8), fresh=True).close()
+    assert read_rows(tmp_path / "results.csv") == []
+
+
+def test_existing_scheduler_is_used_unchanged(fmu_path, local_sweep, tmp_path):
+    from dask.distributed import Client, LocalCluster
+    out, _ = local_sweep
+    # a cluster of this test process (threads, so cheap), reachable over TCP
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                      host="127.0.0.1", dashboard_address=None) as cluster, Client(cluster) as client:
+        before = {a: w["nthreads"] for a, w in client.scheduler_info()["workers"].items()}
+        log = sweep("run", "--fmu", fmu_path, "--sigma", "0,2", "--alpha", "0,90", "--beta", "180",
+                    "--scheduler", cluster.scheduler_address, "--out", tmp_path)
+        after = {a: w["nthreads"] for a, w in client.scheduler_info()["workers"].items()}
+        assert after == before
+        assert f"cluster {cluster.scheduler_address}" in log, log
+    assert rows_by_point(tmp_path).keys() == rows_by_point(out).keys()
+    for p, r in rows_by_point(tmp_path).items():
+        assert all(r[n] == rows_by_point(out)[p][n] for n in STATS), p
+
+
+def test_figures_and_report_from_a_small_grid(fmu_path, tmp_path):
+    sweep("run", "--fmu", fmu_path, "--sigma", "0,1,1.5,2", "--alpha-step", 90,
+          "--beta-step", 90, "--out", tmp_path, "--quiet")
+    log = sweep("figures", "--out", tmp_path)
+    pngs = sorted(p.name for p in tmp_path.glob("fig*.png"))
+    for n in range(2, 12):
+        assert any(name.startswith(f"fig{n:02d}") for name in pngs), (n, pngs, log)
+    sweep("report", "--out", tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    for n in range(1, 20):
+        assert f"\n| {n} |" in report, f"claim {n} missing from the report"
+    assert "**does not hold**" in report and "**holds**" in report
