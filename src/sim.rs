@@ -106,6 +106,8 @@ impl Config {
             self.rk4_step > 0.0 && self.rk4_step <= 1.0,
             "must be in (0, 1] s",
         )?;
+        // and every range the variable table declares (min/max of modelDescription.xml)
+        crate::vars::check_ranges(self)?;
         for (i, v) in self.x0.iter().enumerate() {
             check(
                 crate::vars::initial_state_name(i),
@@ -189,8 +191,12 @@ impl From<SolverError> for SimError {
     }
 }
 
-/// Steps one `advance` may take before it gives up.
-const MAX_STEPS_PER_ADVANCE: u64 = 20_000_000;
+/// Steps one `advance` may take before it gives up: a base, plus what the
+/// tightest sane tolerance needs per simulated second (about 4000 here),
+/// many times over, capped so that no single call blocks a master for long.
+fn max_steps(span: f64) -> u64 {
+    (50_000.0 + 100_000.0 * span.max(0.0)).min(2_000_000.0) as u64
+}
 
 /// The right-hand side seen by the solver over one smooth stretch: road and
 /// actuator inputs fixed or ramped, statistics window open or not.
@@ -587,6 +593,7 @@ impl Sim {
             && !self.inputs_changed;
         self.inputs_changed = false;
         let mut steps = 0u64;
+        let budget = max_steps(t_end - self.t_now);
         loop {
             if self.ode.t >= t_end {
                 self.track_to(t_end);
@@ -595,7 +602,7 @@ impl Sim {
             }
             self.track_to(self.ode.t);
             steps += 1;
-            if steps > MAX_STEPS_PER_ADVANCE {
+            if steps > budget {
                 return Err(SimError::TooManySteps {
                     t: self.ode.t,
                     steps,
@@ -914,7 +921,7 @@ impl Sim {
                     d[k]
                 };
                 let root = find_root(&g, r0, r0 + h, !self.du_sign[k]);
-                let sliver = 1e-9 * h + 1e-13 * (1.0 + r0.abs());
+                let sliver = 1e-9 * h + 4e-12 * (1.0 + r0.abs());
                 if root < r0 + h - sliver && root > r0 + sliver {
                     roots[k] = root;
                 }
@@ -938,7 +945,7 @@ impl Sim {
                 let root = find_root(&g, t_old, t_old + h, !self.du_sign[j]);
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
-                let sliver = 1e-9 * h + 1e-13 * (1.0 + t_old.abs());
+                let sliver = 1e-9 * h + 4e-12 * (1.0 + t_old.abs());
                 if root < t_old + h - sliver && root > t_old + sliver {
                     roots[j] = root;
                 }
@@ -981,23 +988,22 @@ impl Sim {
         );
         let (t0, y0) = (self.ode.t, self.ode.y);
         let y1 = rk4_step(&plant, t0, &y0, h, &mut self.rk4_nfev);
-        self.rk4_steps += 1;
         let t1 = if lands { limit } else { t0 + h };
+        // a fixed step cannot be retried smaller: refuse it before it is
+        // committed if the state or its derivative (the outputs) is not finite
+        let mut f1 = [0.0; NY];
+        plant.rhs(t1, &y1, &mut f1);
+        self.rk4_nfev += 1;
+        if !y1.iter().chain(&f1).all(|v| v.is_finite()) {
+            return Err(SolverError::NonFinite { t: t0 }.into());
+        }
+        self.rk4_steps += 1;
         self.ode.reset(t1, y1);
-        self.check_finite()?;
         if self.stats.open {
             self.update_max_hermite(&y0, h);
         }
         self.tracked_to = t1;
         Ok(())
-    }
-
-    fn check_finite(&self) -> Result<(), SimError> {
-        if self.ode.y.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(SolverError::NonFinite { t: self.ode.t }.into())
-        }
     }
 
     /// Maxima over the last RK4 step from the cubic Hermite interpolant of

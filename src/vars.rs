@@ -260,10 +260,10 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             },
             ..param!("road_mode", "", Some(0.0), Some(1.0), "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", car.m_s)
         }),
-        param!("road_h", "m", None, None, "Square-wave amplitude H, Eq. 10", wave.h),
-        param!("road_f", "Hz", POS, None, "Square-wave frequency F, Eq. 10; > 0", wave.f),
-        param!("road_alpha", "deg", None, None, "Phase alpha of the right wheels, Eq. 10", wave.alpha_deg),
-        param!("road_beta", "deg", None, None, "Phase beta of the rear wheels, Eq. 10", wave.beta_deg),
+        param!("road_h", "m", Some(-1.0), Some(1.0), "Square-wave amplitude H, Eq. 10", wave.h),
+        param!("road_f", "Hz", POS, Some(1000.0), "Square-wave frequency F, Eq. 10; > 0", wave.f),
+        param!("road_alpha", "deg", Some(-360.0), Some(360.0), "Phase alpha of the right wheels, Eq. 10", wave.alpha_deg),
+        param!("road_beta", "deg", Some(-360.0), Some(360.0), "Phase beta of the rear wheels, Eq. 10", wave.beta_deg),
         param!("stats_t_start", "s", POS, None, "Start of the permanent-regime window of the statistics; >= 0", stats_t_start),
         integer(Var {
             access: Access::Param {
@@ -272,7 +272,7 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             },
             ..param!("solver", "", Some(0.0), Some(1.0), "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", car.m_s)
         }),
-        param!("rk4_step", "s", POS, Some(1.0), "Step of the fixed-step RK4 integrator (solver = 1); in (0, 1]", rk4_step),
+        param!("rk4_step", "s", Some(1e-7), Some(1.0), "Step of the fixed-step RK4 integrator (solver = 1); in (0, 1]", rk4_step),
         boolean(Var {
             access: Access::Param {
                 get: |c| if c.damper_events { 1.0 } else { 0.0 },
@@ -318,6 +318,14 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         p.unit = unit;
         p.description = x0_desc[i];
         p.access = X0_ACCESS[i];
+        // the model's own scale: beyond these the run is no car any more
+        let bound = match unit {
+            "rad" => 1.5,
+            "m" => 1.0,
+            _ => 50.0,
+        };
+        p.min = Some(-bound);
+        p.max = Some(bound);
         if unit.starts_with("rad") {
             p = in_deg(p);
         }
@@ -761,4 +769,22 @@ pub fn load_config(r: &mut crate::blob::Reader) -> Result<Config, crate::blob::B
     }
     cfg.tolerance = r.f64()?;
     Ok(cfg)
+}
+
+/// Every parameter within the min/max its row declares.
+pub fn check_ranges(cfg: &Config) -> Result<(), crate::model::ParamError> {
+    for v in VARS.iter() {
+        if let Access::Param { get, .. } = v.access {
+            let x = get(cfg);
+            let ok = v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m);
+            let rule = match (v.min, v.max) {
+                (Some(l), Some(h)) => format!("must be in [{l:?}, {h:?}]"),
+                (Some(l), None) => format!("must be >= {l:?}"),
+                (None, Some(h)) => format!("must be <= {h:?}"),
+                (None, None) => "must be finite".into(),
+            };
+            crate::model::check(v.name, x, ok, rule)?;
+        }
+    }
+    Ok(())
 }

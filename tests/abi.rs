@@ -1111,9 +1111,30 @@ fn initial_state_and_value_ranges() {
         "the initial pitch rate moves theta"
     );
 
+    // out of its declared range [-1.5, 1.5] rad: refused when set, named with its range
     let bad = Fmu::new("x0");
-    bad.set("phi_0", 2.0);
-    initialize_expecting(&bad, &["fmi2ExitInitializationMode", "phi_0", "2"]);
+    assert_eq!(bad.set_real(&[vr("phi_0")], &[2.0]), ERROR);
+    assert!(
+        bad.sink()
+            .messages()
+            .iter()
+            .any(|m| m.mentions(&["fmi2SetReal", "phi_0", "2", "1.5"])),
+        "{:#?}",
+        bad.sink().messages()
+    );
+    // a rule between parameters is checked at fmi2ExitInitializationMode
+    let cross = Fmu::new("x0");
+    cross.set("c_lin_front", 600.0);
+    cross.set("c_asym_front", 650.0);
+    initialize_expecting(
+        &cross,
+        &[
+            "fmi2ExitInitializationMode",
+            "c_asym_front",
+            "650",
+            "c_lin_front",
+        ],
+    );
 }
 
 #[track_caller]

@@ -626,6 +626,10 @@ pub extern "C" fn fmi2DoStep(
     _no_prior_state: c_int,
 ) -> Status {
     call(c, "fmi2DoStep", allowed::DO_STEP, |h| {
+        #[cfg(feature = "panic-probe")]
+        if h.inst.logger.instance_name() == "panic-probe" {
+            panic!("panic-probe: a deliberate panic inside fmi2DoStep");
+        }
         h.inst.do_step(current, step)
     })
 }

@@ -259,11 +259,11 @@ impl Instance {
         stop: Option<f64>,
     ) -> FmiResult {
         if let Some(tol) = tolerance {
-            if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+            if !(tol.is_finite() && (1e-14..1.0).contains(&tol)) {
                 return Err(FmiError::BadValue {
                     name: "tolerance",
                     value: tol,
-                    rule: "must be in (0, 1)".into(),
+                    rule: "must be in [1e-14, 1)".into(),
                 });
             }
         }
@@ -390,6 +390,14 @@ impl Instance {
         for (o, &vr) in out.iter_mut().zip(vrs) {
             let v = Self::var(vr, ty)?;
             *o = self.get(v)?;
+            if !o.is_finite() {
+                // never a NaN or an infinity with fmi2OK
+                return Err(FmiError::Invalid(format!(
+                    "{} is not finite at t = {:?} s (the run has failed)",
+                    v.name,
+                    self.core.sim.t()
+                )));
+            }
         }
         Ok(())
     }

@@ -57,7 +57,7 @@ const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 
 /// Smallest step relative to |t| before the solver gives up.
-const H_MIN_REL: f64 = 1e-14;
+const H_MIN_REL: f64 = 1e-12;
 
 /// Adaptive DOPRI5 state for an `N`-dimensional system.
 #[derive(Debug, Clone, PartialEq)]
