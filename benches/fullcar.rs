@@ -59,12 +59,13 @@ impl Method {
     }
 }
 
-/// Positions on the 1 ms grid.
-fn trajectory(cfg: &Config) -> Vec<[f64; 7]> {
+/// Positions on the 1 ms grid, or on every `every`-th point of it (so that a
+/// fixed-step method is sampled where its own steps end).
+fn trajectory(cfg: &Config, every: u64) -> Vec<[f64; 7]> {
     let mut sim = Sim::new(cfg.clone());
     sim.start(0.0).expect("valid config");
     let mut out = Vec::with_capacity(N_FINE as usize + 1);
-    for k in 0..=N_FINE {
+    for k in (0..=N_FINE).step_by(every as usize) {
         if k > 0 {
             sim.advance(T_END * k as f64 / N_FINE as f64)
                 .expect("run completes");
@@ -98,10 +99,13 @@ fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let reps = if quick { 3 } else { 9 };
     rhs_cost();
-    let reference = trajectory(&Config {
-        tolerance: 1e-12,
-        ..Config::default()
-    });
+    let reference = trajectory(
+        &Config {
+            tolerance: 1e-12,
+            ..Config::default()
+        },
+        1,
+    );
     let tols: &[f64] = if quick {
         &[1e-6, 1e-8]
     } else {
@@ -139,10 +143,15 @@ fn main() {
     );
     for (m, p) in rows {
         let cfg = m.config(p);
-        let traj = trajectory(&cfg);
+        // RK4 is sampled where its steps end (steps of 1 ms or more)
+        let every = match m {
+            Method::Rk4(h) => ((h / (T_END / N_FINE as f64)).round() as u64).max(1),
+            _ => 1,
+        };
+        let traj = trajectory(&cfg, every);
         let err = traj
             .iter()
-            .zip(&reference)
+            .zip(reference.iter().step_by(every as usize))
             .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
             .fold(0.0, f64::max);
         let (ms1, sim1) = time_run(&cfg, 1, reps);
