@@ -339,6 +339,18 @@ impl Car {
         self.c_nl[j] * ddu.abs().sqrt() * self.inv_m_u[j]
     }
 
+    /// Deflection u_j and its rate of corner j (SPEC 1.1) from the state and
+    /// the sines and cosines of theta and phi.
+    #[inline(always)]
+    fn corner(&self, x: &[f64; NX], j: usize, th: (f64, f64), ph: (f64, f64)) -> (f64, f64) {
+        let u = x[Z_S] + self.lambda[j] * th.0 + self.rho_half_s[j] * ph.0 - x[Z_U + j];
+        let du = x[Z_S + VEL]
+            + self.lambda[j] * th.1 * x[THETA + VEL]
+            + self.rho_half_s[j] * ph.1 * x[PHI + VEL]
+            - x[Z_U + j + VEL];
+        (u, du)
+    }
+
     /// Spring force F_s,j = k_lin u + k_nl u^3 (paper Eq. 1).
     #[inline(always)]
     fn spring(&self, j: usize, u: f64) -> f64 {
@@ -366,11 +378,7 @@ impl Car {
         let mut f = Forces::default();
         for j in 0..4 {
             let z_u = x[Z_U + j];
-            let u = x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - z_u;
-            let du = x[Z_S + VEL]
-                + self.lambda[j] * c_th * x[THETA + VEL]
-                + self.rho_half_s[j] * c_ph * x[PHI + VEL]
-                - x[Z_U + j + VEL];
+            let (u, du) = self.corner(x, j, (s_th, c_th), (s_ph, c_ph));
             f.u[j] = u;
             f.du[j] = du;
             f.f_spring[j] = self.spring(j, u);
@@ -400,11 +408,7 @@ impl Car {
         let (mut sum_p, mut sum_roll, mut sum_pitch) = (0.0, 0.0, 0.0);
         for j in 0..4 {
             let z_u = x[Z_U + j];
-            let u = x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - z_u;
-            let du = x[Z_S + VEL]
-                + self.lambda[j] * c_th * x[THETA + VEL]
-                + self.rho_half_s[j] * c_ph * x[PHI + VEL]
-                - x[Z_U + j + VEL];
+            let (u, du) = self.corner(x, j, (s_th, c_th), (s_ph, c_ph));
             let p = self.spring(j, u) + self.damper(j, du) - f_act[j];
             let f_tire = self.k_tire[j] * (z_u - road[j]);
             sum_p += p;
