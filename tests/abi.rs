@@ -9,6 +9,7 @@
 
 mod common;
 
+use common::helpers::*;
 use common::*;
 use std::ffi::c_int;
 use std::ptr::{null, null_mut};
@@ -16,111 +17,6 @@ use std::ptr::{null, null_mut};
 const H: f64 = 1e-3;
 
 // ------------------------------------------------------------------ helpers
-
-/// Value references of every variable of a type ("Real", "Integer", "Boolean"),
-/// optionally only those of one causality ("Output", ...).
-fn vrs_of(ty: &str, causality: Option<&str>) -> Vec<Vr> {
-    fullcar::vars::VARS
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| format!("{:?}", v.ty) == ty)
-        .filter(|(_, v)| causality.is_none_or(|c| format!("{:?}", v.causality) == c))
-        .map(|(i, _)| i as Vr)
-        .collect()
-}
-
-fn name_of(vr: Vr) -> &'static str {
-    fullcar::vars::VARS[vr as usize].name
-}
-
-/// Clears the log, makes the call, and asserts fmi2Error plus an error message
-/// (status fmi2Error, category logStatusError) that mentions every word.
-#[track_caller]
-fn expect_error(fmu: &Fmu, words: &[&str], call: impl FnOnce() -> Status) -> LogMsg {
-    fmu.sink().clear();
-    let status = call();
-    let msgs = fmu.sink().take();
-    assert_eq!(
-        status, ERROR,
-        "expected fmi2Error (3) with a message mentioning {words:?}; log: {msgs:#?}"
-    );
-    msgs.iter()
-        .find(|m| m.status == ERROR && m.mentions(words))
-        .cloned()
-        .unwrap_or_else(|| {
-            panic!("no fmi2Error message mentioning all of {words:?}; log: {msgs:#?}")
-        })
-}
-
-#[track_caller]
-fn ok(fmu: &Fmu, status: Status, what: &str) {
-    assert_eq!(
-        status,
-        OK,
-        "{what} did not return fmi2OK; log: {:#?}",
-        fmu.sink().messages()
-    );
-}
-
-/// SetupExperiment(tol 1e-6, 0..20), Enter and Exit InitializationMode.
-#[track_caller]
-fn initialize(fmu: &Fmu) {
-    ok(
-        fmu,
-        fmu.setup_experiment(Some(1e-6), 0.0, Some(20.0)),
-        "fmi2SetupExperiment",
-    );
-    ok(fmu, fmu.enter_init(), "fmi2EnterInitializationMode");
-    ok(fmu, fmu.exit_init(), "fmi2ExitInitializationMode");
-}
-
-/// `n` doSteps of H from `t0` (points computed as t0 + i H, as most masters do);
-/// returns the time reached.
-#[track_caller]
-fn run(fmu: &Fmu, t0: f64, n: usize) -> f64 {
-    for i in 0..n {
-        let t = t0 + i as f64 * H;
-        ok(fmu, fmu.do_step(t, H), &format!("fmi2DoStep({t}, {H})"));
-    }
-    t0 + n as f64 * H
-}
-
-/// Every Real, Integer and Boolean variable, as bits (for bit-for-bit comparison).
-fn all_values(fmu: &Fmu) -> Vec<(&'static str, u64)> {
-    let mut out = Vec::new();
-    let reals = vrs_of("Real", None);
-    let (s, r) = fmu.get_real(&reals);
-    ok(fmu, s, "fmi2GetReal(all Reals)");
-    out.extend(reals.iter().zip(r).map(|(&v, x)| (name_of(v), x.to_bits())));
-    let ints = vrs_of("Integer", None);
-    let (s, i) = fmu.get_integer(&ints);
-    ok(fmu, s, "fmi2GetInteger(all Integers)");
-    out.extend(ints.iter().zip(i).map(|(&v, x)| (name_of(v), x as u64)));
-    let bools = vrs_of("Boolean", None);
-    let (s, b) = fmu.get_boolean(&bools);
-    ok(fmu, s, "fmi2GetBoolean(all Booleans)");
-    out.extend(bools.iter().zip(b).map(|(&v, x)| (name_of(v), x as u64)));
-    out
-}
-
-#[track_caller]
-fn assert_same(a: &[(&str, u64)], b: &[(&str, u64)], what: &str) {
-    assert_eq!(a.len(), b.len());
-    let diff: Vec<_> = a
-        .iter()
-        .zip(b)
-        .filter(|(x, y)| x.1 != y.1)
-        .map(|(x, y)| {
-            format!(
-                "{}: {} vs {}",
-                x.0,
-                f64::from_bits(x.1),
-                f64::from_bits(y.1)
-            )
-        })
-        .collect();
-    assert!(diff.is_empty(), "{what}: not bit-identical: {diff:#?}");
-}
 
 #[track_caller]
 fn assert_close(a: f64, b: f64, what: &str) {
