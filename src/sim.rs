@@ -100,22 +100,9 @@ impl Config {
             matches!(self.solver, 0 | 1),
             "must be 0 (DOPRI5) or 1 (RK4)",
         )?;
-        check(
-            "rk4_step",
-            self.rk4_step,
-            self.rk4_step > 0.0 && self.rk4_step <= 1.0,
-            "must be in (0, 1] s",
-        )?;
-        // and every range the variable table declares (min/max of modelDescription.xml)
+        // every range the variable table declares (min/max of modelDescription.xml),
+        // finiteness included
         crate::vars::check_ranges(self)?;
-        for (i, v) in self.x0.iter().enumerate() {
-            check(
-                crate::vars::initial_state_name(i),
-                *v,
-                true,
-                "must be finite",
-            )?;
-        }
         for (name, v) in [("phi_0", self.x0[PHI]), ("theta_0", self.x0[THETA])] {
             check(name, v, v.abs() < 1.5, "must be in (-1.5, 1.5) rad")?;
         }
@@ -698,7 +685,7 @@ impl Sim {
         let mut reversal = None;
         if self.cfg.damper_events {
             self.car.deflection_rates(&self.ode.y[..NX], &mut du);
-            reversal = self.first_reversal(&du);
+            reversal = self.reversal_in(&self.ode, &du, &[false; 4]);
         }
         if provisional && reversal.is_none() {
             // the large error was not a reversal after all: step as usual
@@ -706,7 +693,7 @@ impl Sim {
             self.ode.h = h_taken;
             h_taken = self.solver_step(limit)?;
             self.car.deflection_rates(&self.ode.y[..NX], &mut du);
-            reversal = self.first_reversal(&du);
+            reversal = self.reversal_in(&self.ode, &du, &[false; 4]);
         }
         if self.edge_pending && self.ode.t < limit {
             self.h_after_edge = h_taken;
@@ -859,7 +846,9 @@ impl Sim {
                 }
                 first = false;
                 // another corner reversing inside the step: end the stretch on its root
-                if let Some((r_root, others)) = self.reversal_in(&w, &corners) {
+                let mut du = [0.0; 4];
+                self.car.deflection_rates(&w.y[..NX], &mut du);
+                if let Some((r_root, others)) = self.reversal_in(&w, &du, &corners) {
                     w.undo_last_step();
                     w.h = r_root - w.t;
                     r_stop = r_root;
@@ -904,26 +893,27 @@ impl Sim {
         Ok(fresh)
     }
 
-    /// Earliest sign change of u-dot_k inside the last step of `w`, for the
-    /// corners not in `skip`, in w's own independent variable.
-    fn reversal_in(&self, w: &Dopri5<NY>, skip: &[bool; 4]) -> Option<(f64, [bool; 4])> {
-        let car = &self.car;
-        let (r0, h) = w.last_step();
-        let mut du = [0.0; 4];
-        car.deflection_rates(&w.y[..NX], &mut du);
+    /// Earliest root of u-dot_j inside the last step of `ode` (in its own
+    /// independent variable: t, or r next to a reversal), for the corners not
+    /// in `skip` whose sign at the step's end (`du`) differs from the one on
+    /// record; with the corners that reverse there.
+    fn reversal_in(
+        &self,
+        ode: &Dopri5<NY>,
+        du: &[f64; 4],
+        skip: &[bool; 4],
+    ) -> Option<(f64, [bool; 4])> {
+        let (r0, h) = ode.last_step();
         let mut roots = [f64::INFINITY; 4];
-        for k in 0..4 {
-            if !skip[k] && !self.du_skip[k] && (du[k] >= 0.0) != self.du_sign[k] {
-                let g = |r: f64| {
-                    let y = w.dense(r);
-                    let mut d = [0.0; 4];
-                    car.deflection_rates(&y[..NX], &mut d);
-                    d[k]
-                };
-                let root = find_root(&g, r0, r0 + h, !self.du_sign[k]);
+        for j in 0..4 {
+            if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
+                let g = |r: f64| du_dense(&self.car, ode, j, r);
+                let root = find_root(&g, r0, r0 + h, !self.du_sign[j]);
+                // a root at the very start or end of the step is where it
+                // should be already (a step there would be all round-off)
                 let sliver = 1e-9 * h + 4e-12 * (1.0 + r0.abs());
                 if root < r0 + h - sliver && root > r0 + sliver {
-                    roots[k] = root;
+                    roots[j] = root;
                 }
             }
         }
@@ -931,33 +921,6 @@ impl Sim {
         first
             .is_finite()
             .then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
-    }
-
-    /// Earliest root of u-dot_j inside the last step, if any corner changed
-    /// sign, with the corners that reverse there.
-    fn first_reversal(&self, du: &[f64; 4]) -> Option<(f64, [bool; 4])> {
-        let car = &self.car;
-        let (t_old, h) = self.ode.last_step();
-        let mut roots = [f64::INFINITY; 4];
-        for j in 0..4 {
-            if !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let g = |t: f64| du_dense(car, &self.ode, j, t);
-                let root = find_root(&g, t_old, t_old + h, !self.du_sign[j]);
-                // a root at the very start or end of the step is where it
-                // should be already (a step there would be all round-off)
-                let sliver = 1e-9 * h + 4e-12 * (1.0 + t_old.abs());
-                if root < t_old + h - sliver && root > t_old + sliver {
-                    roots[j] = root;
-                }
-            }
-        }
-        let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
-        if first.is_finite() {
-            let near = first + 1e-9 * h;
-            Some((first, roots.map(|r| r <= near)))
-        } else {
-            None
-        }
     }
 
     /// Signs of u-dot_j at the end of the step. A corner that has just
@@ -1039,16 +1002,8 @@ impl Sim {
 /// output changes sign (SPEC 1.6).
 fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     let (t0, h) = ode.last_step();
-    for (k, &i) in MAX_INDEX.iter().enumerate() {
-        let mut m = max[k].max(ode.y[i].abs());
-        let v0 = ode.dense_component(i + VEL, t0);
-        let v1 = ode.y[i + VEL];
-        if (v0 > 0.0) != (v1 > 0.0) && h > 0.0 {
-            let g = |t: f64| ode.dense_component(i + VEL, t);
-            let root = find_root(&g, t0, t0 + h, v1 > 0.0);
-            m = m.max(ode.dense_component(i, root).abs());
-        }
-        max[k] = m;
+    if h > 0.0 {
+        track_max_between(max, ode, t0, ode.t);
     }
 }
 
@@ -1063,13 +1018,22 @@ fn du_dense(car: &Car, ode: &Dopri5<NY>, j: usize, t: f64) -> f64 {
     car.deflection_rate(&x, j)
 }
 
-/// Maxima over [a, b] inside the last t-step of `ode`: the value at b and
+/// Maxima over [a, b] inside the last step of `ode` (in its own independent
+/// variable, t or r): the value at b and
 /// any extremum inside where the dense velocity changes sign.
 fn track_max_between(max: &mut [f64; N_MAX], ode: &Dopri5<NY>, a: f64, b: f64) {
+    // at the end of the step the solution itself, not its interpolant
+    let at = |i: usize, t: f64| {
+        if t >= ode.t {
+            ode.y[i]
+        } else {
+            ode.dense_component(i, t)
+        }
+    };
     for (k, &i) in MAX_INDEX.iter().enumerate() {
-        let mut m = max[k].max(ode.dense_component(i, b).abs());
+        let mut m = max[k].max(at(i, b).abs());
         let v0 = ode.dense_component(i + VEL, a);
-        let v1 = ode.dense_component(i + VEL, b);
+        let v1 = at(i + VEL, b);
         if (v0 > 0.0) != (v1 > 0.0) {
             let g = |t: f64| ode.dense_component(i + VEL, t);
             let root = find_root(&g, a, b, v1 > 0.0);

@@ -36,11 +36,6 @@ const INITIAL_NAMES: [&str; NX] = [
     "dz_u_rr_0",
 ];
 
-/// Name of the parameter holding the initial value of state `i`.
-pub fn initial_state_name(i: usize) -> &'static str {
-    INITIAL_NAMES[i]
-}
-
 /// What the outputs read: computed once after each change, not per get.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Snapshot {
@@ -146,6 +141,36 @@ macro_rules! param {
     };
 }
 
+/// An Integer parameter (an enumeration passed as a number).
+macro_rules! int_param {
+    ($name:literal, $min:expr, $max:expr, $desc:literal, $field:ident) => {
+        Var {
+            ty: VarType::Integer,
+            access: Access::Param {
+                get: |c: &Config| c.$field as f64,
+                set: |c: &mut Config, v: f64| c.$field = v as i32,
+            },
+            // the other fields as for a Real parameter row
+            ..param!($name, "", Some($min), Some($max), $desc, rk4_step)
+        }
+    };
+}
+
+/// A Boolean parameter.
+macro_rules! flag_param {
+    ($name:literal, $desc:literal, $field:ident) => {
+        Var {
+            ty: VarType::Boolean,
+            access: Access::Param {
+                get: |c: &Config| if c.$field { 1.0 } else { 0.0 },
+                set: |c: &mut Config, v: f64| c.$field = v != 0.0,
+            },
+            // the other fields as for a Real parameter row
+            ..param!($name, "", None, None, $desc, rk4_step)
+        }
+    };
+}
+
 macro_rules! output {
     ($name:literal, $unit:literal, $desc:literal, |$o:ident| $e:expr) => {
         Var {
@@ -185,16 +210,6 @@ const POS: Option<f64> = Some(0.0);
 /// Shows an angle in degrees in tools that honour displayUnit.
 fn in_deg(mut v: Var) -> Var {
     v.display_unit = if v.unit == "rad/s" { "deg/s" } else { "deg" };
-    v
-}
-
-fn integer(mut v: Var) -> Var {
-    v.ty = VarType::Integer;
-    v
-}
-
-fn boolean(mut v: Var) -> Var {
-    v.ty = VarType::Boolean;
     v
 }
 
@@ -253,47 +268,17 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             max: None,
             access: Access::Calculated(|c| c.car.k_bar()),
         },
-        integer(Var {
-            access: Access::Param {
-                get: |c| c.road_mode as f64,
-                set: |c, v| c.road_mode = v as i32,
-            },
-            ..param!("road_mode", "", Some(0.0), Some(1.0), "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", car.m_s)
-        }),
+        int_param!("road_mode", 0.0, 1.0, "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", road_mode),
         param!("road_h", "m", Some(-1.0), Some(1.0), "Square-wave amplitude H, Eq. 10", wave.h),
         param!("road_f", "Hz", POS, Some(1000.0), "Square-wave frequency F, Eq. 10; > 0", wave.f),
         param!("road_alpha", "deg", Some(-360.0), Some(360.0), "Phase alpha of the right wheels, Eq. 10", wave.alpha_deg),
         param!("road_beta", "deg", Some(-360.0), Some(360.0), "Phase beta of the rear wheels, Eq. 10", wave.beta_deg),
         param!("stats_t_start", "s", POS, None, "Start of the permanent-regime window of the statistics; >= 0", stats_t_start),
-        integer(Var {
-            access: Access::Param {
-                get: |c| c.solver as f64,
-                set: |c, v| c.solver = v as i32,
-            },
-            ..param!("solver", "", Some(0.0), Some(1.0), "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", car.m_s)
-        }),
+        int_param!("solver", 0.0, 1.0, "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", solver),
         param!("rk4_step", "s", Some(1e-7), Some(1.0), "Step of the fixed-step RK4 integrator (solver = 1); in (0, 1]", rk4_step),
-        boolean(Var {
-            access: Access::Param {
-                get: |c| if c.damper_events { 1.0 } else { 0.0 },
-                set: |c, v| c.damper_events = v != 0.0,
-            },
-            ..param!("damper_events", "", None, None, "Stop the adaptive solver on every damper reversal (root of du_j/dt), where the square-root damper term is not smooth", car.m_s)
-        }),
-        boolean(Var {
-            access: Access::Param {
-                get: |c| if c.sqrt_substitution { 1.0 } else { 0.0 },
-                set: |c, v| c.sqrt_substitution = v != 0.0,
-            },
-            ..param!("sqrt_substitution", "", None, None, "With damper_events: integrate the steps next to a reversal t* in r = sqrt|t - t*|, where the solution is smooth again", car.m_s)
-        }),
-        boolean(Var {
-            access: Access::Param {
-                get: |c| if c.look_ahead { 1.0 } else { 0.0 },
-                set: |c, v| c.look_ahead = v != 0.0,
-            },
-            ..param!("look_ahead", "", None, None, "Square-wave road: the solver may step past communication points and reads them from its dense output (restarting exactly at a point where an input changes); false: every step ends on the next communication point", car.m_s)
-        }),
+        flag_param!("damper_events", "Stop the adaptive solver on every damper reversal (root of du_j/dt), where the square-root damper term is not smooth", damper_events),
+        flag_param!("sqrt_substitution", "With damper_events: integrate the steps next to a reversal t* in r = sqrt|t - t*|, where the solution is smooth again", sqrt_substitution),
+        flag_param!("look_ahead", "Square-wave road: the solver may step past communication points and reads them from its dense output (restarting exactly at a point where an input changes); false: every step ends on the next communication point", look_ahead),
     ]);
     let x0_desc = [
         "Initial body heave",
@@ -771,19 +756,29 @@ pub fn load_config(r: &mut crate::blob::Reader) -> Result<Config, crate::blob::B
     Ok(cfg)
 }
 
+impl Var {
+    /// Finite and within the row's min/max.
+    pub fn admits(&self, x: f64) -> bool {
+        x.is_finite() && self.min.is_none_or(|m| x >= m) && self.max.is_none_or(|m| x <= m)
+    }
+
+    /// The rule `admits` checks, for error messages.
+    pub fn range_rule(&self) -> String {
+        match (self.min, self.max) {
+            (Some(l), Some(h)) => format!("must be finite and in [{l:?}, {h:?}]"),
+            (Some(l), None) => format!("must be finite and >= {l:?}"),
+            (None, Some(h)) => format!("must be finite and <= {h:?}"),
+            (None, None) => "must be finite".into(),
+        }
+    }
+}
+
 /// Every parameter within the min/max its row declares.
 pub fn check_ranges(cfg: &Config) -> Result<(), crate::model::ParamError> {
     for v in VARS.iter() {
         if let Access::Param { get, .. } = v.access {
             let x = get(cfg);
-            let ok = v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m);
-            let rule = match (v.min, v.max) {
-                (Some(l), Some(h)) => format!("must be in [{l:?}, {h:?}]"),
-                (Some(l), None) => format!("must be >= {l:?}"),
-                (None, Some(h)) => format!("must be <= {h:?}"),
-                (None, None) => "must be finite".into(),
-            };
-            crate::model::check(v.name, x, ok, rule)?;
+            crate::model::check(v.name, x, v.admits(x), v.range_rule())?;
         }
     }
     Ok(())

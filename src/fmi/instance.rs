@@ -437,22 +437,11 @@ impl Instance {
                 })
             }
         }
-        let range = |lo: Option<f64>, hi: Option<f64>| -> String {
-            match (lo, hi) {
-                (Some(l), Some(h)) => format!("must be finite and in [{l:?}, {h:?}]"),
-                (Some(l), None) => format!("must be finite and >= {l:?}"),
-                (None, Some(h)) => format!("must be finite and <= {h:?}"),
-                (None, None) => "must be finite".into(),
-            }
-        };
-        let ok = value.is_finite()
-            && v.min.is_none_or(|m| value >= m)
-            && v.max.is_none_or(|m| value <= m);
-        if !ok {
+        if !v.admits(value) {
             return Err(FmiError::BadValue {
                 name: v.name,
                 value,
-                rule: range(v.min, v.max),
+                rule: v.range_rule(),
             });
         }
         Ok(())

@@ -62,7 +62,7 @@ impl Logger {
         }
     }
 
-    #[allow(dead_code)]
+    #[cfg(feature = "panic-probe")]
     pub fn instance_name(&self) -> &str {
         self.instance_name.to_str().unwrap_or("")
     }
