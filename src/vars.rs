@@ -7,11 +7,13 @@
 use crate::model::{FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use crate::sim::{Config, Sim, Stats, N_MAX};
 use crate::solver::Counters;
-use model_description::{
-    BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Initial, LogCategory,
-    Unit, VarType, Variability, Variable,
-};
+use model_description::{BaseUnit, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Unit};
 use std::sync::LazyLock;
+
+/// A row of FullCar's table (the glue's row type for this model).
+pub type Var = fmi2_export::Var<Config, Snapshot>;
+/// How the glue reaches a FullCar variable.
+pub type Access = fmi2_export::Access<Config, Snapshot>;
 
 /// State names in state order (positions then velocities).
 pub const STATE_NAMES: [&str; NX] = [
@@ -88,151 +90,47 @@ impl Snapshot {
     }
 }
 
-/// How the FMI layer reaches a variable.
-#[derive(Clone, Copy)]
-pub enum Access {
-    /// the independent variable
-    Time,
-    /// a parameter in the configuration; Integer and Boolean values pass as f64
-    Param {
-        get: fn(&Config) -> f64,
-        set: fn(&mut Config, f64),
-    },
-    /// a value computed from the configuration
-    Calculated(fn(&Config) -> f64),
-    /// input k: 0..3 road_in_fl..rr, 4..7 f_act_fl..rr
-    Input(usize),
-    /// an output read from the snapshot
-    Output(fn(&Snapshot) -> f64),
-}
-
-/// One row of the table.
-#[derive(Clone, Copy)]
-pub struct Var {
-    pub name: &'static str,
-    pub ty: VarType,
-    pub causality: Causality,
-    pub variability: Variability,
-    pub unit: &'static str,
-    pub display_unit: &'static str,
-    pub description: &'static str,
-    pub min: Option<f64>,
-    pub max: Option<f64>,
-    pub access: Access,
-}
-
 macro_rules! param {
-    ($name:literal, $unit:literal, $min:expr, $max:expr, $desc:literal, $($field:tt)+) => {
-        Var {
-            name: $name,
-            ty: VarType::Real,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            unit: $unit,
-            display_unit: "",
-            description: $desc,
-            min: $min,
-            max: $max,
-            access: Access::Param {
-                get: |c: &Config| c.$($field)+,
-                set: |c: &mut Config, v: f64| c.$($field)+ = v,
-            },
-        }
-    };
+    ($($t:tt)+) => { fmi2_export::real_param!(Config, $($t)+) };
 }
 
 /// An Integer parameter (an enumeration passed as a number).
 macro_rules! int_param {
-    ($name:literal, $min:expr, $max:expr, $desc:literal, $field:ident) => {
-        Var {
-            ty: VarType::Integer,
-            access: Access::Param {
-                get: |c: &Config| c.$field as f64,
-                set: |c: &mut Config, v: f64| c.$field = v as i32,
-            },
-            // the other fields as for a Real parameter row
-            ..param!($name, "", Some($min), Some($max), $desc, rk4_step)
-        }
-    };
+    ($($t:tt)+) => { fmi2_export::int_param!(Config, $($t)+) };
 }
 
 /// A Boolean parameter.
 macro_rules! flag_param {
-    ($name:literal, $desc:literal, $field:ident) => {
-        Var {
-            ty: VarType::Boolean,
-            access: Access::Param {
-                get: |c: &Config| if c.$field { 1.0 } else { 0.0 },
-                set: |c: &mut Config, v: f64| c.$field = v != 0.0,
-            },
-            // the other fields as for a Real parameter row
-            ..param!($name, "", None, None, $desc, rk4_step)
-        }
-    };
+    ($($t:tt)+) => { fmi2_export::flag_param!(Config, $($t)+) };
 }
 
 macro_rules! output {
     ($name:literal, $unit:literal, $desc:literal, |$o:ident| $e:expr) => {
-        Var {
-            name: $name,
-            ty: VarType::Real,
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            unit: $unit,
-            display_unit: "",
-            description: $desc,
-            min: None,
-            max: None,
-            access: Access::Output(|$o: &Snapshot| $e),
-        }
+        Var::output($name, $unit, $desc, |$o: &Snapshot| $e)
     };
 }
 
 macro_rules! input {
     ($name:literal, $unit:literal, $k:expr, $desc:literal) => {
-        Var {
-            name: $name,
-            ty: VarType::Real,
-            causality: Causality::Input,
-            variability: Variability::Continuous,
-            unit: $unit,
-            display_unit: "",
-            description: $desc,
-            min: None,
-            max: None,
-            access: Access::Input($k),
-        }
+        Var::input($name, $unit, $k, $desc)
     };
 }
 
 const POS: Option<f64> = Some(0.0);
 
 /// Shows an angle in degrees in tools that honour displayUnit.
-fn in_deg(mut v: Var) -> Var {
-    v.display_unit = if v.unit == "rad/s" { "deg/s" } else { "deg" };
-    v
+fn in_deg(v: Var) -> Var {
+    let shown = if v.unit == "rad/s" { "deg/s" } else { "deg" };
+    v.shown_in(shown)
 }
 
-fn counter(mut v: Var) -> Var {
-    v.ty = VarType::Integer;
-    v.variability = Variability::Discrete;
-    v
+fn counter(v: Var) -> Var {
+    v.integer()
 }
 
 /// The table. Its order is the value-reference order.
 pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
-    let mut v = vec![Var {
-        name: "time",
-        ty: VarType::Real,
-        causality: Causality::Independent,
-        variability: Variability::Continuous,
-        unit: "s",
-        display_unit: "",
-        description: "Simulation time",
-        min: None,
-        max: None,
-        access: Access::Time,
-    }];
+    let mut v = vec![Var::time()];
     v.extend([
         param!("m_s", "kg", POS, None, "Sprung (body) mass m_s; must be > 0 (Table 1)", car.m_s),
         param!("I_phi", "kg.m2", POS, None, "Roll moment of inertia I_phi; must be > 0 (Table 1)", car.i_phi),
@@ -256,18 +154,12 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         param!("s", "m", POS, None, "Track width; > 0", car.s),
         param!("k_bar_ref", "N.m/rad", POS, None, "Reference torsional rate K_f s^2 of the front bar, Eq. 8; >= 0", car.k_bar_ref),
         param!("sigma", "1", POS, None, "Bar stiffness ratio sigma = K_t/(K_f s^2), Eq. 8 (1 = 100 %); >= 0", car.sigma),
-        Var {
-            name: "k_bar",
-            ty: VarType::Real,
-            causality: Causality::CalculatedParameter,
-            variability: Variability::Fixed,
-            unit: "N.m/rad",
-            display_unit: "",
-            description: "Torsional rate of the front bar k_bar = sigma * k_bar_ref, Eq. 9",
-            min: None,
-            max: None,
-            access: Access::Calculated(|c| c.car.k_bar()),
-        },
+        Var::calculated(
+            "k_bar",
+            "N.m/rad",
+            "Torsional rate of the front bar k_bar = sigma * k_bar_ref, Eq. 9",
+            |c| c.car.k_bar(),
+        ),
         int_param!("road_mode", 0.0, 1.0, "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", road_mode),
         param!("road_h", "m", Some(-1.0), Some(1.0), "Square-wave amplitude H, Eq. 10", wave.h),
         param!("road_f", "Hz", POS, Some(1000.0), "Square-wave frequency F, Eq. 10; > 0", wave.f),
@@ -567,32 +459,8 @@ const X0_ACCESS: [Access; NX] = x0_access!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
 
 /// Value reference of a variable by name (for tests and tools).
 pub fn vr(name: &str) -> Option<u32> {
-    VARS.iter().position(|v| v.name == name).map(|i| i as u32)
+    fmi2_export::vars::vr_of(&VARS, name)
 }
-
-/// Log categories declared in modelDescription.xml and honoured by the logger.
-pub const LOG_CATEGORIES: [LogCategory; 5] = [
-    LogCategory {
-        name: "logStatusError",
-        description: "Errors: illegal calls, bad arguments, bad parameters",
-    },
-    LogCategory {
-        name: "logStatusWarning",
-        description: "Warnings",
-    },
-    LogCategory {
-        name: "logStatusDiscard",
-        description: "Steps that could not be completed",
-    },
-    LogCategory {
-        name: "logEvents",
-        description: "Initialization, reset and termination",
-    },
-    LogCategory {
-        name: "logSolver",
-        description: "Solver statistics at fmi2Terminate",
-    },
-];
 
 fn base(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
     BaseUnit {
@@ -655,41 +523,9 @@ fn units() -> Vec<Unit> {
     ]
 }
 
-/// Start value of a row: parameters from `Config::default()`, inputs 0.
-fn start(v: &Var, defaults: &Config) -> Option<f64> {
-    match v.access {
-        Access::Param { get, .. } => Some(get(defaults)),
-        Access::Input(_) => Some(0.0),
-        _ => None,
-    }
-}
-
 /// The interface of FullCar.fmu, generated from [`VARS`].
 pub fn model_description() -> Fmu {
-    let defaults = Config::default();
-    let variables = VARS
-        .iter()
-        .enumerate()
-        .map(|(i, v)| Variable {
-            name: v.name,
-            value_reference: i as u32,
-            ty: v.ty,
-            causality: v.causality,
-            variability: v.variability,
-            initial: match v.causality {
-                Causality::Parameter => Some(Initial::Exact),
-                Causality::CalculatedParameter => Some(Initial::Calculated),
-                Causality::Output => Some(Initial::Calculated),
-                _ => None,
-            },
-            start: start(v, &defaults),
-            unit: v.unit,
-            display_unit: v.display_unit,
-            description: v.description,
-            min: v.min,
-            max: v.max,
-        })
-        .collect();
+    let variables = fmi2_export::vars::variables(&VARS, &Config::default());
     Fmu {
         model_name: "FullCar",
         description: "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
@@ -706,7 +542,7 @@ pub fn model_description() -> Fmu {
             can_serialize_fmu_state: true,
         },
         units: units(),
-        log_categories: LOG_CATEGORIES.to_vec(),
+        log_categories: fmi2_export::log::LOG_CATEGORIES.to_vec(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,
@@ -734,52 +570,11 @@ pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), Str
     }
 }
 
-/// Writes every parameter, in table order, and the tolerance.
-pub fn save_config(cfg: &Config, w: &mut crate::blob::Writer) {
-    for v in VARS.iter() {
-        if let Access::Param { get, .. } = v.access {
-            w.f64(get(cfg));
-        }
-    }
-    w.f64(cfg.tolerance);
-}
-
-/// The inverse of [`save_config`].
-pub fn load_config(r: &mut crate::blob::Reader) -> Result<Config, crate::blob::BlobError> {
-    let mut cfg = Config::default();
-    for v in VARS.iter() {
-        if let Access::Param { set, .. } = v.access {
-            set(&mut cfg, r.f64()?);
-        }
-    }
-    cfg.tolerance = r.f64()?;
-    Ok(cfg)
-}
-
-impl Var {
-    /// Finite and within the row's min/max.
-    pub fn admits(&self, x: f64) -> bool {
-        x.is_finite() && self.min.is_none_or(|m| x >= m) && self.max.is_none_or(|m| x <= m)
-    }
-
-    /// The rule `admits` checks, for error messages.
-    pub fn range_rule(&self) -> String {
-        match (self.min, self.max) {
-            (Some(l), Some(h)) => format!("must be finite and in [{l:?}, {h:?}]"),
-            (Some(l), None) => format!("must be finite and >= {l:?}"),
-            (None, Some(h)) => format!("must be finite and <= {h:?}"),
-            (None, None) => "must be finite".into(),
-        }
-    }
-}
-
 /// Every parameter within the min/max its row declares.
 pub fn check_ranges(cfg: &Config) -> Result<(), crate::model::ParamError> {
-    for v in VARS.iter() {
-        if let Access::Param { get, .. } = v.access {
-            let x = get(cfg);
-            crate::model::check(v.name, x, v.admits(x), v.range_rule())?;
-        }
-    }
-    Ok(())
+    fmi2_export::vars::check_ranges(&VARS, cfg).map_err(|e| crate::model::ParamError {
+        name: e.name,
+        value: e.value,
+        rule: e.rule,
+    })
 }

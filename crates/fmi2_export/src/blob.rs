@@ -27,7 +27,7 @@ impl std::fmt::Display for BlobError {
                 )
             }
             BlobError::BadMagic => {
-                f.write_str("this is not a serialized FullCar state (bad magic)")
+                f.write_str("this is not a serialized state of this FMU (bad magic)")
             }
             BlobError::Version { found, want } => {
                 write!(
@@ -55,7 +55,8 @@ impl std::fmt::Display for BlobError {
     }
 }
 
-const MAGIC: &[u8; 8] = b"FULLCAR\x01";
+/// The same for every model of this glue; the interface hash tells them apart.
+const MAGIC: &[u8; 8] = b"FMI2STA\x01";
 /// Bumped whenever the field order or content changes.
 pub const FORMAT: u32 = 1;
 const HEADER: usize = 8 + 4 + 8 + 8;

@@ -1,6 +1,7 @@
 //! The master's logger: categories, loggingOn, and the one unsafe call of
 //! the variadic C function.
 
+use model_description::LogCategory;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 
 /// fmi2CallbackLogger: printf-style and variadic; Rust only calls it.
@@ -36,6 +37,31 @@ const CATEGORY_NAMES: [&CStr; N_CATEGORIES] = [
     c"logStatusDiscard",
     c"logEvents",
     c"logSolver",
+];
+
+/// The log categories for modelDescription.xml, in the order of [`Category`]
+/// (a test checks the names against the ones the logger honours).
+pub const LOG_CATEGORIES: [LogCategory; 5] = [
+    LogCategory {
+        name: "logStatusError",
+        description: "Errors: illegal calls, bad arguments, bad parameters",
+    },
+    LogCategory {
+        name: "logStatusWarning",
+        description: "Warnings",
+    },
+    LogCategory {
+        name: "logStatusDiscard",
+        description: "Steps that could not be completed",
+    },
+    LogCategory {
+        name: "logEvents",
+        description: "Initialization, reset and termination",
+    },
+    LogCategory {
+        name: "logSolver",
+        description: "Solver statistics at fmi2Terminate",
+    },
 ];
 
 /// fmi2Status values.
@@ -143,5 +169,17 @@ impl Logger {
                 text.as_ptr(),
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declared_categories_are_the_ones_the_logger_knows() {
+        let declared: Vec<_> = LOG_CATEGORIES.iter().map(|c| c.name).collect();
+        let known: Vec<_> = CATEGORY_NAMES.iter().map(|c| c.to_str().unwrap()).collect();
+        assert_eq!(declared, known);
     }
 }

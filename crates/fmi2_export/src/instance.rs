@@ -1,12 +1,12 @@
 //! One FMU instance behind the C ABI: the FMI 2.0 co-simulation state
-//! machine, get/set through the variable table, and doStep. Safe Rust with
-//! typed errors; `ffi.rs` turns them into fmi2Status and log messages.
+//! machine, get/set through the model's variable table, and doStep. Safe
+//! Rust with typed errors; `ffi.rs` turns them into fmi2Status and log
+//! messages.
 
-use super::log::{Category, Logger};
 use crate::blob::{BlobError, Reader, Writer};
-use crate::road::Ramp;
-use crate::sim::{Config, Inputs, Sim};
-use crate::vars::{Access, Snapshot, Var, VARS};
+use crate::log::{Category, Logger};
+use crate::vars::{self, Access, Var};
+use crate::{Model, ParamError, Ramp};
 use model_description::{Causality, VarType};
 
 /// FMI 2.0 co-simulation states (a bit each, for the allowed-state masks).
@@ -115,31 +115,72 @@ impl std::fmt::Display for FmiError {
 
 pub type FmiResult<T = ()> = Result<T, FmiError>;
 
+impl From<ParamError> for FmiError {
+    fn from(e: ParamError) -> Self {
+        FmiError::BadValue {
+            name: e.name,
+            value: e.value,
+            rule: e.rule,
+        }
+    }
+}
+
 /// The part of an instance that an FMU state saves and restores.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Core {
+pub struct Core<M: Model> {
     pub mode: Phase,
-    pub sim: Sim,
+    pub model: M,
     /// inputs as set by the master, applied at the next doStep
-    pub inputs: Inputs,
+    pub inputs: Vec<Ramp>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
     /// current communication point
     pub t_comm: f64,
     pub last_successful_time: f64,
-    snapshot: Snapshot,
+    snapshot: M::Snapshot,
     dirty: bool,
 }
 
-impl Core {
+impl<M: Model> Clone for Core<M> {
+    fn clone(&self) -> Self {
+        Core {
+            mode: self.mode,
+            model: self.model.clone(),
+            inputs: self.inputs.clone(),
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            t_comm: self.t_comm,
+            last_successful_time: self.last_successful_time,
+            snapshot: self.snapshot.clone(),
+            dirty: self.dirty,
+        }
+    }
+}
+
+impl<M: Model> Default for Core<M> {
+    fn default() -> Self {
+        Core {
+            mode: Phase::Instantiated,
+            model: M::new(M::Config::default()),
+            inputs: vec![Ramp::default(); vars::n_inputs(M::vars())],
+            start_time: 0.0,
+            stop_time: None,
+            t_comm: 0.0,
+            last_successful_time: 0.0,
+            snapshot: M::Snapshot::default(),
+            dirty: true,
+        }
+    }
+}
+
+impl<M: Model> Core<M> {
     /// The FMU state as bytes (fmi2SerializeFMUstate); `interface` tags the
     /// FMU interface so that another FMU's blob is refused.
     pub fn serialize(&self, interface: u64) -> Vec<u8> {
         let mut w = Writer::default();
         w.u64(self.mode as u64);
-        crate::vars::save_config(&self.sim.cfg, &mut w);
-        self.sim.save(&mut w);
-        for r in self.inputs.road.iter().chain(&self.inputs.f_act) {
+        vars::save_params(M::vars(), self.model.config(), &mut w);
+        self.model.save(&mut w);
+        for r in &self.inputs {
             r.save(&mut w);
         }
         w.f64(self.start_time);
@@ -151,7 +192,7 @@ impl Core {
     }
 
     /// The inverse of [`Core::serialize`], checking the frame and the content.
-    pub fn deserialize(bytes: &[u8], interface: u64) -> Result<Core, BlobError> {
+    pub fn deserialize(bytes: &[u8], interface: u64) -> Result<Core<M>, BlobError> {
         let mut r = Reader::open(bytes, interface)?;
         let mode = match r.u64()? {
             1 => Phase::Instantiated,
@@ -162,12 +203,11 @@ impl Core {
             32 => Phase::Error,
             _ => return Err(BlobError::Invalid("instance state")),
         };
-        let cfg = crate::vars::load_config(&mut r)?;
-        let sim = Sim::load(cfg, &mut r)?;
-        let mut inputs = Inputs::default();
-        for k in 0..8 {
-            *input_slot_mut(&mut inputs, k) = Ramp::load(&mut r)?;
-        }
+        let cfg = vars::load_params(M::vars(), &mut r)?;
+        let model = M::load(cfg, &mut r)?;
+        let inputs = (0..vars::n_inputs(M::vars()))
+            .map(|_| Ramp::load(&mut r))
+            .collect::<Result<Vec<_>, _>>()?;
         let start_time = r.f64()?;
         let has_stop = r.bool()?;
         let stop = r.f64()?;
@@ -180,53 +220,39 @@ impl Core {
         {
             return Err(BlobError::Invalid("time"));
         }
-        if sim.is_started() && !Snapshot::of(&sim).is_finite() {
+        if model.is_started() && !M::snapshot_is_finite(&model.snapshot()) {
             return Err(BlobError::Invalid(
                 "state (its outputs would not be finite)",
             ));
         }
         Ok(Core {
             mode,
-            sim,
+            model,
             inputs,
             start_time,
             stop_time: has_stop.then_some(stop),
             t_comm,
             last_successful_time,
-            snapshot: Snapshot::default(),
+            snapshot: M::Snapshot::default(),
             dirty: true,
         })
-    }
-
-    pub fn new() -> Core {
-        Core {
-            mode: Phase::Instantiated,
-            sim: Sim::new(Config::default()),
-            inputs: Inputs::default(),
-            start_time: 0.0,
-            stop_time: None,
-            t_comm: 0.0,
-            last_successful_time: 0.0,
-            snapshot: Snapshot::default(),
-            dirty: true,
-        }
     }
 }
 
 /// An FMU instance.
-pub struct Instance {
+pub struct Instance<M: Model> {
     pub logger: Logger,
-    pub core: Core,
+    pub core: Core<M>,
 }
 
 /// Relative slack for communication points that masters accumulate with round-off.
 const T_SLACK: f64 = 1e-9;
 
-impl Instance {
-    pub fn new(logger: Logger) -> Instance {
+impl<M: Model> Instance<M> {
+    pub fn new(logger: Logger) -> Instance<M> {
         Instance {
             logger,
-            core: Core::new(),
+            core: Core::default(),
         }
     }
 
@@ -240,8 +266,10 @@ impl Instance {
         }
     }
 
-    fn var(vr: u32, want: VarType) -> FmiResult<&'static Var> {
-        let v = VARS.get(vr as usize).ok_or(FmiError::UnknownVr { vr })?;
+    fn var(vr: u32, want: VarType) -> FmiResult<&'static Var<M::Config, M::Snapshot>> {
+        let v = M::vars()
+            .get(vr as usize)
+            .ok_or(FmiError::UnknownVr { vr })?;
         if v.ty != want {
             return Err(FmiError::WrongType {
                 vr,
@@ -284,7 +312,7 @@ impl Instance {
             }
         }
         if let Some(tol) = tolerance {
-            self.core.sim.cfg.tolerance = tol;
+            self.core.model.set_tolerance(tol);
         }
         self.core.start_time = start;
         self.core.stop_time = stop;
@@ -303,12 +331,9 @@ impl Instance {
     /// Validates every parameter and starts the run at the start time.
     pub fn exit_initialization_mode(&mut self) -> FmiResult {
         let t0 = self.core.start_time;
-        self.core.sim.start(t0).map_err(|e| FmiError::BadValue {
-            name: e.name,
-            value: e.value,
-            rule: e.rule,
-        })?;
-        self.core.sim.set_inputs(self.core.inputs);
+        vars::check_ranges(M::vars(), self.core.model.config())?;
+        self.core.model.start(t0)?;
+        self.core.model.set_inputs(&self.core.inputs);
         self.core.t_comm = t0;
         self.core.last_successful_time = t0;
         self.core.mode = Phase::StepComplete;
@@ -321,44 +346,34 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> FmiResult {
-        let c = self.core.sim.counters();
-        self.logger.log(
-            Category::Solver,
-            format_args!(
-                "solver statistics: {} accepted steps, {} rejected steps, {} right-hand-side evaluations, t = {:?} s",
-                c.accepted,
-                c.rejected,
-                c.nfev,
-                self.core.sim.t()
-            ),
-        );
+        if let Some(line) = self.core.model.summary() {
+            self.logger.log(
+                Category::Solver,
+                format_args!("{line}, t = {:?} s", self.core.model.t()),
+            );
+        }
         self.core.mode = Phase::Terminated;
         Ok(())
     }
 
     pub fn reset(&mut self) {
-        self.core = Core::new();
+        self.core = Core::default();
         self.logger
             .log(Category::Events, format_args!("reset to the start values"));
     }
 
     /// Outputs are computed once after a change, then served from the snapshot.
-    fn snapshot(&mut self) -> FmiResult<&Snapshot> {
+    fn snapshot(&mut self) -> FmiResult<&M::Snapshot> {
         if self.core.dirty {
-            let snap = if self.core.sim.is_started() {
-                Snapshot::of(&self.core.sim)
+            let snap = if self.core.model.is_started() {
+                self.core.model.snapshot()
             } else {
                 // initialization mode: outputs of the start values
-                let mut trial = self.core.sim.clone();
-                trial
-                    .start(self.core.start_time)
-                    .map_err(|e| FmiError::BadValue {
-                        name: e.name,
-                        value: e.value,
-                        rule: e.rule,
-                    })?;
-                trial.set_inputs(self.core.inputs);
-                Snapshot::of(&trial)
+                let mut trial = self.core.model.clone();
+                vars::check_ranges(M::vars(), trial.config())?;
+                trial.start(self.core.start_time)?;
+                trial.set_inputs(&self.core.inputs);
+                trial.snapshot()
             };
             self.core.snapshot = snap;
             self.core.dirty = false;
@@ -367,21 +382,18 @@ impl Instance {
     }
 
     /// Value of one variable as f64 (Integer and Boolean too).
-    fn get(&mut self, v: &Var) -> FmiResult<f64> {
+    fn get(&mut self, v: &Var<M::Config, M::Snapshot>) -> FmiResult<f64> {
         Ok(match v.access {
             Access::Time => {
-                if self.core.sim.is_started() {
-                    self.core.sim.t()
+                if self.core.model.is_started() {
+                    self.core.model.t()
                 } else {
                     self.core.start_time
                 }
             }
-            Access::Param { get, .. } => get(&self.core.sim.cfg),
-            Access::Calculated(get) => get(&self.core.sim.cfg),
-            Access::Input(k) => {
-                let r = input_slot(&self.core.inputs, k);
-                r.at(self.core.t_comm)
-            }
+            Access::Param { get, .. } => get(self.core.model.config()),
+            Access::Calculated(get) => get(self.core.model.config()),
+            Access::Input(k) => self.core.inputs[k].at(self.core.t_comm),
             Access::Output(get) => get(self.snapshot()?),
         })
     }
@@ -395,7 +407,7 @@ impl Instance {
                 return Err(FmiError::Invalid(format!(
                     "{} is not finite at t = {:?} s (the run has failed)",
                     v.name,
-                    self.core.sim.t()
+                    self.core.model.t()
                 )));
             }
         }
@@ -403,39 +415,26 @@ impl Instance {
     }
 
     /// Checks one value against the table and the current state, without applying it.
-    fn check_set(&self, v: &Var, value: f64) -> FmiResult {
+    fn check_set(&self, v: &Var<M::Config, M::Snapshot>, value: f64) -> FmiResult {
         let mode = self.core.mode;
-        match v.access {
+        let why = match v.access {
             Access::Param { .. } => {
-                if !matches!(mode, Phase::Instantiated | Phase::InitializationMode) {
-                    return Err(FmiError::NotSettable {
-                        name: v.name,
-                        why: format!(
-                            "a fixed parameter can only be set in Instantiated or InitializationMode, not in state {}",
-                            mode.name()
-                        ),
-                    });
+                if matches!(mode, Phase::Instantiated | Phase::InitializationMode) {
+                    None
+                } else {
+                    Some(format!(
+                        "a fixed parameter can only be set in Instantiated or InitializationMode, not in state {}",
+                        mode.name()
+                    ))
                 }
             }
-            Access::Input(_) => {}
-            Access::Time => {
-                return Err(FmiError::NotSettable {
-                    name: v.name,
-                    why: "it is the independent variable".into(),
-                })
-            }
-            Access::Calculated(_) => {
-                return Err(FmiError::NotSettable {
-                    name: v.name,
-                    why: "it is a calculated parameter".into(),
-                })
-            }
-            Access::Output(_) => {
-                return Err(FmiError::NotSettable {
-                    name: v.name,
-                    why: "it is an output".into(),
-                })
-            }
+            Access::Input(_) => None,
+            Access::Time => Some("it is the independent variable".into()),
+            Access::Calculated(_) => Some("it is a calculated parameter".into()),
+            Access::Output(_) => Some("it is an output".into()),
+        };
+        if let Some(why) = why {
+            return Err(FmiError::NotSettable { name: v.name, why });
         }
         if !v.admits(value) {
             return Err(FmiError::BadValue {
@@ -447,11 +446,11 @@ impl Instance {
         Ok(())
     }
 
-    fn apply_set(&mut self, v: &Var, value: f64) {
+    fn apply_set(&mut self, v: &Var<M::Config, M::Snapshot>, value: f64) {
         match v.access {
-            Access::Param { set, .. } => set(&mut self.core.sim.cfg, value),
+            Access::Param { set, .. } => set(self.core.model.config_mut(), value),
             Access::Input(k) => {
-                *input_slot_mut(&mut self.core.inputs, k) = Ramp {
+                self.core.inputs[k] = Ramp {
                     value,
                     slope: 0.0,
                     t0: self.core.t_comm,
@@ -510,7 +509,7 @@ impl Instance {
         }
         let t = self.core.t_comm;
         for (k, slope) in slots {
-            let r = input_slot_mut(&mut self.core.inputs, k);
+            let r = &mut self.core.inputs[k];
             *r = Ramp {
                 value: r.at(t),
                 slope,
@@ -527,7 +526,7 @@ impl Instance {
         orders: &[i32],
         out: &mut [f64],
     ) -> FmiResult {
-        let snap = *self.snapshot()?;
+        let snap = self.snapshot()?.clone();
         for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let v = Self::var(vr, VarType::Real)?;
             if v.causality != Causality::Output {
@@ -540,16 +539,12 @@ impl Instance {
                     rule: "only order 1 is provided (maxOutputDerivativeOrder = 1)".into(),
                 });
             }
-            let i = crate::vars::STATE_NAMES
-                .iter()
-                .position(|&n| n == v.name)
-                .ok_or_else(|| {
-                    FmiError::Invalid(format!(
-                        "the derivative of {} is not known to the model (only positions and velocities)",
-                        v.name
-                    ))
-                })?;
-            *o = snap.dx[i];
+            *o = M::output_derivative(&snap, vr as usize).ok_or_else(|| {
+                FmiError::Invalid(format!(
+                    "the derivative of {} is not known to the model",
+                    v.name
+                ))
+            })?;
         }
         Ok(())
     }
@@ -580,12 +575,12 @@ impl Instance {
                 });
             }
         }
-        self.core.sim.set_inputs(self.core.inputs);
+        self.core.model.set_inputs(&self.core.inputs);
         self.core.dirty = true;
-        match self.core.sim.advance(t_end) {
+        match self.core.model.advance(t_end) {
             Ok(()) => {
-                let snap = *self.snapshot()?;
-                if !snap.is_finite() {
+                let finite = M::snapshot_is_finite(self.snapshot()?);
+                if !finite {
                     self.core.mode = Phase::StepFailed;
                     return Err(FmiError::Discard(format!(
                         "the solution is not finite at t = {t_end:?} s"
@@ -597,28 +592,12 @@ impl Instance {
             }
             Err(e) => {
                 self.core.mode = Phase::StepFailed;
-                self.core.last_successful_time = self.core.sim.t();
+                self.core.last_successful_time = self.core.model.t();
                 Err(FmiError::Discard(format!(
                     "step from {current:?} s to {t_end:?} s failed: {e}; last successful time {:?} s",
-                    self.core.sim.t()
+                    self.core.model.t()
                 )))
             }
         }
-    }
-}
-
-fn input_slot(inputs: &Inputs, k: usize) -> Ramp {
-    if k < 4 {
-        inputs.road[k]
-    } else {
-        inputs.f_act[k - 4]
-    }
-}
-
-fn input_slot_mut(inputs: &mut Inputs, k: usize) -> &mut Ramp {
-    if k < 4 {
-        &mut inputs.road[k]
-    } else {
-        &mut inputs.f_act[k - 4]
     }
 }

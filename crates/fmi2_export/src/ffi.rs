@@ -1,33 +1,43 @@
-//! The exported FMI 2.0 common and co-simulation C functions. All unsafe code
-//! of the crate lives here: pointer checks, slices from the master's arrays,
-//! and the instance and FMU-state boxes. Every export catches panics, so none
-//! unwinds into the master.
+//! The FMI 2.0 common and co-simulation C functions, generic over the
+//! model; [`crate::export_fmi2!`] exports them under their standard names.
+//! All unsafe code of the glue (with [`crate::log`]) lives here: pointer
+//! checks, slices from the master's arrays, and the instance and FMU-state
+//! boxes. Every function catches panics, so none unwinds into the master.
+//!
+//! # Safety (every `pub unsafe fn` here)
+//! The caller is an FMI master and passes what FMI 2.0 prescribes for the
+//! function of the same name: a component from [`instantiate`] of the same
+//! model, not yet freed, used from one thread at a time; arrays of at least
+//! the stated length; NUL-terminated strings. NULL pointers, foreign
+//! components and FMU states, and wrong lengths that can be seen are caught.
+#![allow(clippy::missing_safety_doc)]
 
-use super::instance::{allowed, Core, FmiError, FmiResult, Instance, Phase};
-use super::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK};
+use crate::instance::{allowed, Core, FmiError, FmiResult, Instance, Phase};
+use crate::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK};
+use crate::Model;
 use model_description::VarType;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::OnceLock;
 
-type Component = *mut c_void;
-type Status = c_int;
-type FmuState = *mut c_void;
+pub type Component = *mut c_void;
+pub type Status = c_int;
+pub type FmuState = *mut c_void;
 
 const CO_SIMULATION: c_int = 1;
-const MAGIC: u64 = 0x4675_6c6c_4361_7221; // "FullCar!"
 
-/// An instance as handed to the master: a tag to catch stray pointers, the
-/// instance, and the FMU states it has given out (so foreign ones are refused).
-struct Handle {
+/// An instance as handed to the master: a tag to catch stray pointers (the
+/// model's interface hash, so another model's component is refused too),
+/// the instance, and the FMU states it has given out (so foreign ones are
+/// refused).
+struct Handle<M: Model> {
     magic: u64,
-    inst: Instance,
-    states: Vec<*mut Core>,
+    inst: Instance<M>,
+    states: Vec<*mut Core<M>>,
 }
 
-fn guid() -> &'static str {
-    static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(|| crate::vars::model_description().guid())
+/// Tags handles and serialized states with this model's interface.
+fn interface<M: Model>() -> u64 {
+    crate::blob::fnv1a(M::guid().as_bytes())
 }
 
 fn status_of(e: &FmiError) -> Status {
@@ -46,8 +56,13 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 
 /// Runs `f` on the instance behind `c` if its state allows `func`, and turns
 /// the result into an fmi2Status with a log message on failure.
-fn call(c: Component, func: &str, mask: u32, f: impl FnOnce(&mut Handle) -> FmiResult) -> Status {
-    let Some(h) = handle(c) else {
+fn call<M: Model>(
+    c: Component,
+    func: &str,
+    mask: u32,
+    f: impl FnOnce(&mut Handle<M>) -> FmiResult,
+) -> Status {
+    let Some(h) = handle::<M>(c) else {
         return ERROR;
     };
     match catch_unwind(AssertUnwindSafe(|| {
@@ -75,16 +90,16 @@ fn call(c: Component, func: &str, mask: u32, f: impl FnOnce(&mut Handle) -> FmiR
     }
 }
 
-fn handle<'a>(c: Component) -> Option<&'a mut Handle> {
+fn handle<'a, M: Model>(c: Component) -> Option<&'a mut Handle<M>> {
     if c.is_null() {
         return None;
     }
-    // SAFETY: a non-NULL fmi2Component is what fmi2Instantiate returned (a leaked Box<Handle>),
-    // not yet freed; the master calls an instance from one thread at a time (FMI 2.0, 2.1.5).
-    let h = unsafe { &mut *(c as *mut Handle) };
-    (h.magic == MAGIC).then_some(h)
+    // SAFETY: a non-NULL fmi2Component is what fmi2Instantiate returned (a leaked
+    // Box<Handle<M>>, M being the one model this binary exports), not yet freed; the master
+    // calls an instance from one thread at a time (FMI 2.0, 2.1.5).
+    let h = unsafe { &mut *(c as *mut Handle<M>) };
+    (h.magic == interface::<M>()).then_some(h)
 }
-
 /// A slice from a master's array; NULL is fine when n = 0.
 fn slice<'a, T>(p: *const T, n: usize, arg: &'static str) -> FmiResult<&'a [T]> {
     if n == 0 {
@@ -129,24 +144,21 @@ fn out_ptr<'a, T>(p: *mut T, arg: &'static str) -> FmiResult<&'a mut T> {
 
 // ---------------------------------------------------------------- common
 
-#[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+pub unsafe fn get_types_platform<M: Model>() -> *const c_char {
     c"default".as_ptr()
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
+pub unsafe fn get_version<M: Model>() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetDebugLogging(
+pub unsafe fn set_debug_logging<M: Model>(
     c: Component,
     logging_on: c_int,
     n_categories: usize,
     categories: *const *const c_char,
 ) -> Status {
-    call(c, "fmi2SetDebugLogging", allowed::SET_DEBUG_LOGGING, |h| {
+    call::<M>(c, "fmi2SetDebugLogging", allowed::SET_DEBUG_LOGGING, |h| {
         let ptrs = slice(categories, n_categories, "categories")?;
         let names = ptrs
             .iter()
@@ -159,8 +171,7 @@ pub extern "C" fn fmi2SetDebugLogging(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Instantiate(
+pub unsafe fn instantiate<M: Model>(
     instance_name: *const c_char,
     fmu_type: c_int,
     fmu_guid: *const c_char,
@@ -179,7 +190,7 @@ pub extern "C" fn fmi2Instantiate(
         let name = c_str(instance_name, "instanceName").unwrap_or("");
         let logger = Logger::new(
             callbacks,
-            if name.is_empty() { "FullCar" } else { name },
+            if name.is_empty() { M::NAME } else { name },
             logging_on != 0,
         );
         let fail = |msg: String| {
@@ -191,21 +202,22 @@ pub extern "C" fn fmi2Instantiate(
         }
         if fmu_type != CO_SIMULATION {
             return fail(format!(
-                "fmuType = {fmu_type}: FullCar is a co-simulation FMU (fmi2CoSimulation = 1)"
+                "fmuType = {fmu_type}: {} is a co-simulation FMU (fmi2CoSimulation = 1)",
+                M::NAME
             ));
         }
         match c_str(fmu_guid, "fmuGUID") {
-            Ok(g) if g == guid() => {}
+            Ok(g) if g == M::guid() => {}
             Ok(g) => {
                 return fail(format!(
                     "fmuGUID {g} does not match this binary's {}",
-                    guid()
+                    M::guid()
                 ))
             }
             Err(e) => return fail(e.to_string()),
         }
-        let h = Box::new(Handle {
-            magic: MAGIC,
+        let h = Box::new(Handle::<M> {
+            magic: interface::<M>(),
             inst: Instance::new(logger),
             states: Vec::new(),
         });
@@ -214,16 +226,15 @@ pub extern "C" fn fmi2Instantiate(
     .unwrap_or(std::ptr::null_mut())
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2FreeInstance(c: Component) {
+pub unsafe fn free_instance<M: Model>(c: Component) {
     let _ = catch_unwind(|| {
-        if handle(c).is_none() {
+        if handle::<M>(c).is_none() {
             return;
         }
-        // SAFETY: `handle` checked that c is a live Box<Handle> from fmi2Instantiate; the
+        // SAFETY: `handle` checked that c is a live Box<Handle<M>> from fmi2Instantiate; the
         // master gives it up with this call, so it is freed exactly once. The tag is cleared
         // first so that a second free of the same pointer is more likely to be caught.
-        let mut h = unsafe { Box::from_raw(c as *mut Handle) };
+        let mut h = unsafe { Box::from_raw(c as *mut Handle<M>) };
         h.magic = 0;
         for s in h.states.drain(..) {
             // SAFETY: every pointer in `states` is a live Box<Core> made by fmi2GetFMUstate.
@@ -232,8 +243,7 @@ pub extern "C" fn fmi2FreeInstance(c: Component) {
     });
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetupExperiment(
+pub unsafe fn setup_experiment<M: Model>(
     c: Component,
     tolerance_defined: c_int,
     tolerance: f64,
@@ -241,7 +251,7 @@ pub extern "C" fn fmi2SetupExperiment(
     stop_time_defined: c_int,
     stop_time: f64,
 ) -> Status {
-    call(c, "fmi2SetupExperiment", allowed::SETUP_EXPERIMENT, |h| {
+    call::<M>(c, "fmi2SetupExperiment", allowed::SETUP_EXPERIMENT, |h| {
         h.inst.setup_experiment(
             (tolerance_defined != 0).then_some(tolerance),
             start_time,
@@ -250,30 +260,26 @@ pub extern "C" fn fmi2SetupExperiment(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2EnterInitializationMode(c: Component) -> Status {
-    call(c, "fmi2EnterInitializationMode", allowed::ENTER_INIT, |h| {
+pub unsafe fn enter_initialization_mode<M: Model>(c: Component) -> Status {
+    call::<M>(c, "fmi2EnterInitializationMode", allowed::ENTER_INIT, |h| {
         h.inst.enter_initialization_mode()
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
-    call(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, |h| {
+pub unsafe fn exit_initialization_mode<M: Model>(c: Component) -> Status {
+    call::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, |h| {
         h.inst.exit_initialization_mode()
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Terminate(c: Component) -> Status {
-    call(c, "fmi2Terminate", allowed::TERMINATE, |h| {
+pub unsafe fn terminate<M: Model>(c: Component) -> Status {
+    call::<M>(c, "fmi2Terminate", allowed::TERMINATE, |h| {
         h.inst.terminate()
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Reset(c: Component) -> Status {
-    call(c, "fmi2Reset", allowed::RESET, |h| {
+pub unsafe fn reset<M: Model>(c: Component) -> Status {
+    call::<M>(c, "fmi2Reset", allowed::RESET, |h| {
         h.inst.reset();
         Ok(())
     })
@@ -281,7 +287,7 @@ pub extern "C" fn fmi2Reset(c: Component) -> Status {
 
 // ---------------------------------------------------------------- get / set
 
-fn get_as<T: Copy>(
+fn get_as<M: Model, T: Copy>(
     c: Component,
     func: &str,
     ty: VarType,
@@ -290,7 +296,7 @@ fn get_as<T: Copy>(
     value: *mut T,
     conv: impl Fn(f64) -> T,
 ) -> Status {
-    call(c, func, allowed::GET, |h| {
+    call::<M>(c, func, allowed::GET, |h| {
         let vrs = slice(vr, nvr, "vr")?;
         let out = slice_mut(value, nvr, "value")?;
         let mut buf = vec![0.0; nvr];
@@ -302,7 +308,7 @@ fn get_as<T: Copy>(
     })
 }
 
-fn set_as<T: Copy>(
+fn set_as<M: Model, T: Copy>(
     c: Component,
     func: &str,
     ty: VarType,
@@ -311,7 +317,7 @@ fn set_as<T: Copy>(
     value: *const T,
     conv: impl Fn(T) -> f64,
 ) -> Status {
-    call(c, func, allowed::SET_REAL, |h| {
+    call::<M>(c, func, allowed::SET_REAL, |h| {
         let vrs = slice(vr, nvr, "vr")?;
         let vals: Vec<f64> = slice(value, nvr, "value")?
             .iter()
@@ -321,49 +327,45 @@ fn set_as<T: Copy>(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetReal(
+pub unsafe fn get_real<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *mut f64,
 ) -> Status {
-    get_as(c, "fmi2GetReal", VarType::Real, vr, nvr, value, |v| v)
+    get_as::<M, _>(c, "fmi2GetReal", VarType::Real, vr, nvr, value, |v| v)
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetInteger(
+pub unsafe fn get_integer<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *mut c_int,
 ) -> Status {
-    get_as(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| {
+    get_as::<M, _>(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| {
         v as c_int
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetBoolean(
+pub unsafe fn get_boolean<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *mut c_int,
 ) -> Status {
-    get_as(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+    get_as::<M, _>(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| {
         (v != 0.0) as c_int
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetString(
+pub unsafe fn get_string<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     _value: *mut *const c_char,
 ) -> Status {
-    call(c, "fmi2GetString", allowed::GET, |_| {
-        // FullCar has no String variables: any value reference is unknown
+    call::<M>(c, "fmi2GetString", allowed::GET, |_| {
+        // the models of this glue have no String variables: any value reference is unknown
         match slice(vr, nvr, "vr")?.first() {
             Some(&vr) => Err(FmiError::UnknownVr { vr }),
             None => Ok(()),
@@ -371,48 +373,44 @@ pub extern "C" fn fmi2GetString(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetReal(
+pub unsafe fn set_real<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *const f64,
 ) -> Status {
-    set_as(c, "fmi2SetReal", VarType::Real, vr, nvr, value, |v| v)
+    set_as::<M, _>(c, "fmi2SetReal", VarType::Real, vr, nvr, value, |v| v)
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetInteger(
+pub unsafe fn set_integer<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *const c_int,
 ) -> Status {
-    set_as(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| {
+    set_as::<M, _>(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| {
         v as f64
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetBoolean(
+pub unsafe fn set_boolean<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     value: *const c_int,
 ) -> Status {
-    set_as(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+    set_as::<M, _>(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| {
         (v != 0) as u8 as f64
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetString(
+pub unsafe fn set_string<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     _value: *const *const c_char,
 ) -> Status {
-    call(c, "fmi2SetString", allowed::SET_INT, |_| {
+    call::<M>(c, "fmi2SetString", allowed::SET_INT, |_| {
         match slice(vr, nvr, "vr")?.first() {
             Some(&vr) => Err(FmiError::UnknownVr { vr }),
             None => Ok(()),
@@ -422,11 +420,10 @@ pub extern "C" fn fmi2SetString(
 
 // ---------------------------------------------------------------- FMU state
 
-#[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> Status {
-    call(c, "fmi2GetFMUstate", allowed::FMU_STATE, |h| {
+pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
+    call::<M>(c, "fmi2GetFMUstate", allowed::FMU_STATE, |h| {
         let slot = out_ptr(state, "FMUstate")?;
-        let existing = *slot as *mut Core;
+        let existing = *slot as *mut Core<M>;
         if !existing.is_null() && h.states.contains(&existing) {
             // SAFETY: `existing` is a live Box<Core> this instance made (it is in `states`).
             unsafe { *existing = h.inst.core.clone() };
@@ -439,10 +436,9 @@ pub extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> Status 
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> Status {
-    call(c, "fmi2SetFMUstate", allowed::FMU_STATE, |h| {
-        let p = state as *mut Core;
+pub unsafe fn set_fmu_state<M: Model>(c: Component, state: FmuState) -> Status {
+    call::<M>(c, "fmi2SetFMUstate", allowed::FMU_STATE, |h| {
+        let p = state as *mut Core<M>;
         if !h.states.contains(&p) {
             return Err(FmiError::Invalid(
                 "FMUstate was not made by fmi2GetFMUstate of this instance (or is freed)".into(),
@@ -454,11 +450,10 @@ pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> Status {
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> Status {
-    call(c, "fmi2FreeFMUstate", allowed::FMU_STATE, |h| {
+pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
+    call::<M>(c, "fmi2FreeFMUstate", allowed::FMU_STATE, |h| {
         let slot = out_ptr(state, "FMUstate")?;
-        let p = *slot as *mut Core;
+        let p = *slot as *mut Core<M>;
         if p.is_null() {
             return Ok(());
         }
@@ -476,14 +471,9 @@ pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> Status
     })
 }
 
-/// Tags serialized states with this FMU's interface.
-fn interface() -> u64 {
-    crate::blob::fnv1a(guid().as_bytes())
-}
-
 /// The FMU state behind `state`, if this instance made it.
-fn own_state(h: &Handle, state: FmuState) -> FmiResult<&Core> {
-    let p = state as *mut Core;
+fn own_state<M: Model>(h: &Handle<M>, state: FmuState) -> FmiResult<&Core<M>> {
+    let p = state as *mut Core<M>;
     if p.is_null() || !h.states.contains(&p) {
         return Err(FmiError::Invalid(
             "FMUstate was not made by this instance (or is freed)".into(),
@@ -493,28 +483,26 @@ fn own_state(h: &Handle, state: FmuState) -> FmiResult<&Core> {
     Ok(unsafe { &*p })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(
+pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: Component,
     state: FmuState,
     size: *mut usize,
 ) -> Status {
-    call(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |h| {
-        let n = own_state(h, state)?.serialize(interface()).len();
+    call::<M>(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |h| {
+        let n = own_state(h, state)?.serialize(interface::<M>()).len();
         *out_ptr(size, "size")? = n;
         Ok(())
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
+pub unsafe fn serialize_fmu_state<M: Model>(
     c: Component,
     state: FmuState,
     bytes: *mut c_char,
     size: usize,
 ) -> Status {
-    call(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |h| {
-        let blob = own_state(h, state)?.serialize(interface());
+    call::<M>(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |h| {
+        let blob = own_state(h, state)?.serialize(interface::<M>());
         if size < blob.len() {
             return Err(FmiError::Invalid(format!(
                 "size = {size} is too small: the state needs {} bytes (fmi2SerializedFMUstateSize)",
@@ -527,19 +515,18 @@ pub extern "C" fn fmi2SerializeFMUstate(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe fn deserialize_fmu_state<M: Model>(
     c: Component,
     bytes: *const c_char,
     size: usize,
     state: *mut FmuState,
 ) -> Status {
-    call(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |h| {
+    call::<M>(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |h| {
         let slot = out_ptr(state, "FMUstate")?;
         let blob = slice(bytes as *const u8, size, "serializedState")?;
-        let core =
-            Core::deserialize(blob, interface()).map_err(|e| FmiError::Invalid(e.to_string()))?;
-        let existing = *slot as *mut Core;
+        let core = Core::<M>::deserialize(blob, interface::<M>())
+            .map_err(|e| FmiError::Invalid(e.to_string()))?;
+        let existing = *slot as *mut Core<M>;
         if !existing.is_null() && h.states.contains(&existing) {
             // SAFETY: `existing` is a live Box<Core> this instance made (it is in `states`).
             unsafe { *existing = core };
@@ -552,8 +539,7 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe fn get_directional_derivative<M: Model>(
     c: Component,
     _unknown: *const c_uint,
     _n_unknown: usize,
@@ -562,7 +548,7 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     _dv_known: *const f64,
     _dv_unknown: *mut f64,
 ) -> Status {
-    call(
+    call::<M>(
         c,
         "fmi2GetDirectionalDerivative",
         allowed::DIRECTIONAL,
@@ -576,15 +562,14 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
 
 // ---------------------------------------------------------------- co-simulation
 
-#[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe fn set_real_input_derivatives<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     order: *const c_int,
     value: *const f64,
 ) -> Status {
-    call(
+    call::<M>(
         c,
         "fmi2SetRealInputDerivatives",
         allowed::SET_INPUT_DERIVATIVES,
@@ -597,15 +582,14 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     )
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe fn get_real_output_derivatives<M: Model>(
     c: Component,
     vr: *const c_uint,
     nvr: usize,
     order: *const c_int,
     value: *mut f64,
 ) -> Status {
-    call(
+    call::<M>(
         c,
         "fmi2GetRealOutputDerivatives",
         allowed::GET_OUTPUT_DERIVATIVES,
@@ -618,14 +602,13 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     )
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2DoStep(
+pub unsafe fn do_step<M: Model>(
     c: Component,
     current: f64,
     step: f64,
     _no_prior_state: c_int,
 ) -> Status {
-    call(c, "fmi2DoStep", allowed::DO_STEP, |h| {
+    call::<M>(c, "fmi2DoStep", allowed::DO_STEP, |h| {
         #[cfg(feature = "panic-probe")]
         if h.inst.logger.instance_name() == "panic-probe" {
             panic!("panic-probe: a deliberate panic inside fmi2DoStep");
@@ -634,9 +617,8 @@ pub extern "C" fn fmi2DoStep(
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: Component) -> Status {
-    call(c, "fmi2CancelStep", allowed::CANCEL_STEP, |_| Ok(()))
+pub unsafe fn cancel_step<M: Model>(c: Component) -> Status {
+    call::<M>(c, "fmi2CancelStep", allowed::CANCEL_STEP, |_| Ok(()))
 }
 
 const DO_STEP_STATUS: c_int = 0;
@@ -654,14 +636,12 @@ fn no_async(kind: c_int) -> FmiError {
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -> Status {
-    call(c, "fmi2GetStatus", allowed::STATUS, |_| Err(no_async(kind)))
+pub unsafe fn get_status<M: Model>(c: Component, kind: c_int, _value: *mut c_int) -> Status {
+    call::<M>(c, "fmi2GetStatus", allowed::STATUS, |_| Err(no_async(kind)))
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut f64) -> Status {
-    call(c, "fmi2GetRealStatus", allowed::STATUS, |h| {
+pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut f64) -> Status {
+    call::<M>(c, "fmi2GetRealStatus", allowed::STATUS, |h| {
         if kind != LAST_SUCCESSFUL_TIME {
             return Err(no_async(kind));
         }
@@ -670,16 +650,18 @@ pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut f64) 
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut c_int) -> Status {
-    call(c, "fmi2GetIntegerStatus", allowed::STATUS, |_| {
+pub unsafe fn get_integer_status<M: Model>(
+    c: Component,
+    kind: c_int,
+    _value: *mut c_int,
+) -> Status {
+    call::<M>(c, "fmi2GetIntegerStatus", allowed::STATUS, |_| {
         Err(no_async(kind))
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut c_int) -> Status {
-    call(c, "fmi2GetBooleanStatus", allowed::STATUS, |h| {
+pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, value: *mut c_int) -> Status {
+    call::<M>(c, "fmi2GetBooleanStatus", allowed::STATUS, |h| {
         if kind != TERMINATED {
             return Err(no_async(kind));
         }
@@ -689,13 +671,12 @@ pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut c_
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(
+pub unsafe fn get_string_status<M: Model>(
     c: Component,
     kind: c_int,
     _value: *mut *const c_char,
 ) -> Status {
-    call(c, "fmi2GetStringStatus", allowed::STATUS, |_| {
+    call::<M>(c, "fmi2GetStringStatus", allowed::STATUS, |_| {
         Err(no_async(kind))
     })
 }

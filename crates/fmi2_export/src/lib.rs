@@ -1,0 +1,145 @@
+//! FMI 2.0 co-simulation export glue, shared by the FMUs of this workspace
+//! (the idea of the Reference-FMUs' one shared file of FMI glue, in Rust).
+//!
+//! A model implements [`Model`]: a parameter set, a variable table, start,
+//! advance, a snapshot for its outputs, save and load. The glue gives it
+//! everything else, and knows nothing of what the model computes:
+//! - [`instance`]: the FMI 2.0 CS state machine, get/set through the table
+//!   (all-or-nothing, range-checked), input ramps, output derivatives, doStep
+//!   with communication-point checks, FMU-state copies and serialization;
+//! - [`ffi`]: the C functions, generic over the model; all unsafe code of
+//!   the glue is there and in [`log`], each block with its SAFETY line, and
+//!   every call is wrapped in `catch_unwind`;
+//! - [`export_fmi2!`]: the 34 `#[no_mangle]` exports for one model type,
+//!   invoked once in the model's cdylib;
+//! - [`blob`]: the framed, checksummed format of serialized FMU states;
+//! - [`vars`]: the table rows and the ModelVariables generated from them.
+
+pub mod blob;
+pub mod ffi;
+pub mod instance;
+pub mod log;
+mod ramp;
+pub mod vars;
+
+pub use model_description::{Causality, VarType, Variability};
+pub use ramp::Ramp;
+pub use vars::{Access, ParamError, Var};
+
+use blob::{BlobError, Reader, Writer};
+
+/// What the glue needs of a model. The model knows nothing of FMI calls,
+/// states or pointers; the glue knows nothing of the model's physics.
+pub trait Model: Clone + Sized + 'static {
+    /// The parameters; `Default` gives the start values of the table.
+    type Config: Clone + Default + 'static;
+    /// What outputs read, computed once after each change ([`Model::snapshot`]).
+    type Snapshot: Clone + Default + 'static;
+
+    /// The variable table, in value-reference order.
+    fn vars() -> &'static [Var<Self::Config, Self::Snapshot>];
+    /// The GUID of the interface (its modelDescription.xml), computed once.
+    fn guid() -> &'static str;
+    /// Name used in log messages when the master gives no instance name.
+    const NAME: &'static str;
+
+    /// A model with these parameters, not yet started.
+    fn new(cfg: Self::Config) -> Self;
+    fn config(&self) -> &Self::Config;
+    fn config_mut(&mut self) -> &mut Self::Config;
+    /// The experiment tolerance (fmi2SetupExperiment); by default ignored.
+    fn set_tolerance(&mut self, _tol: f64) {}
+
+    /// Validates the parameters and starts at t0 (fmi2ExitInitializationMode).
+    fn start(&mut self, t0: f64) -> Result<(), ParamError>;
+    fn is_started(&self) -> bool;
+    /// Model time (the last completed communication point once started).
+    fn t(&self) -> f64;
+    /// The inputs for the coming step, one ramp per input slot.
+    fn set_inputs(&mut self, inputs: &[Ramp]);
+    /// Advances to `t_end`; on failure the model stays at its last good time,
+    /// reported by [`Model::t`].
+    fn advance(&mut self, t_end: f64) -> Result<(), String>;
+
+    fn snapshot(&self) -> Self::Snapshot;
+    /// Every value an output can show is finite.
+    fn snapshot_is_finite(s: &Self::Snapshot) -> bool;
+    /// First time derivative of the output in row `vr`, where the model
+    /// knows it (fmi2GetRealOutputDerivatives); `None` otherwise.
+    fn output_derivative(s: &Self::Snapshot, vr: usize) -> Option<f64>;
+
+    /// Writes the run's state beyond the parameters (which the glue saves).
+    fn save(&self, w: &mut Writer);
+    /// The inverse of [`Model::save`], for parameters `cfg`; checks what it reads.
+    fn load(cfg: Self::Config, r: &mut Reader) -> Result<Self, BlobError>;
+
+    /// A line for the log category logSolver at fmi2Terminate, if any.
+    fn summary(&self) -> Option<String> {
+        None
+    }
+}
+
+/// Exports the FMI 2.0 common and co-simulation C functions for one model
+/// type: `fmi2_export::export_fmi2!(MyModel);` once, in the cdylib crate.
+/// Each export forwards to the generic function of [`ffi`] of that name.
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        $crate::__export_fmi2!($model;
+            fmi2GetTypesPlatform => get_types_platform() -> *const ::std::ffi::c_char;
+            fmi2GetVersion => get_version() -> *const ::std::ffi::c_char;
+            fmi2SetDebugLogging => set_debug_logging(c: $crate::ffi::Component, on: ::std::ffi::c_int, n: usize, cats: *const *const ::std::ffi::c_char) -> $crate::ffi::Status;
+            fmi2Instantiate => instantiate(name: *const ::std::ffi::c_char, ty: ::std::ffi::c_int, guid: *const ::std::ffi::c_char, res: *const ::std::ffi::c_char, f: *const $crate::log::CallbackFunctions, visible: ::std::ffi::c_int, on: ::std::ffi::c_int) -> $crate::ffi::Component;
+            fmi2FreeInstance => free_instance(c: $crate::ffi::Component) -> ();
+            fmi2SetupExperiment => setup_experiment(c: $crate::ffi::Component, tol_defined: ::std::ffi::c_int, tol: f64, start: f64, stop_defined: ::std::ffi::c_int, stop: f64) -> $crate::ffi::Status;
+            fmi2EnterInitializationMode => enter_initialization_mode(c: $crate::ffi::Component) -> $crate::ffi::Status;
+            fmi2ExitInitializationMode => exit_initialization_mode(c: $crate::ffi::Component) -> $crate::ffi::Status;
+            fmi2Terminate => terminate(c: $crate::ffi::Component) -> $crate::ffi::Status;
+            fmi2Reset => reset(c: $crate::ffi::Component) -> $crate::ffi::Status;
+            fmi2GetReal => get_real(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *mut f64) -> $crate::ffi::Status;
+            fmi2GetInteger => get_integer(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *mut ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2GetBoolean => get_boolean(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *mut ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2GetString => get_string(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *mut *const ::std::ffi::c_char) -> $crate::ffi::Status;
+            fmi2SetReal => set_real(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *const f64) -> $crate::ffi::Status;
+            fmi2SetInteger => set_integer(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *const ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2SetBoolean => set_boolean(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *const ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2SetString => set_string(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, v: *const *const ::std::ffi::c_char) -> $crate::ffi::Status;
+            fmi2GetFMUstate => get_fmu_state(c: $crate::ffi::Component, s: *mut $crate::ffi::FmuState) -> $crate::ffi::Status;
+            fmi2SetFMUstate => set_fmu_state(c: $crate::ffi::Component, s: $crate::ffi::FmuState) -> $crate::ffi::Status;
+            fmi2FreeFMUstate => free_fmu_state(c: $crate::ffi::Component, s: *mut $crate::ffi::FmuState) -> $crate::ffi::Status;
+            fmi2SerializedFMUstateSize => serialized_fmu_state_size(c: $crate::ffi::Component, s: $crate::ffi::FmuState, size: *mut usize) -> $crate::ffi::Status;
+            fmi2SerializeFMUstate => serialize_fmu_state(c: $crate::ffi::Component, s: $crate::ffi::FmuState, bytes: *mut ::std::ffi::c_char, size: usize) -> $crate::ffi::Status;
+            fmi2DeSerializeFMUstate => deserialize_fmu_state(c: $crate::ffi::Component, bytes: *const ::std::ffi::c_char, size: usize, s: *mut $crate::ffi::FmuState) -> $crate::ffi::Status;
+            fmi2GetDirectionalDerivative => get_directional_derivative(c: $crate::ffi::Component, u: *const ::std::ffi::c_uint, nu: usize, k: *const ::std::ffi::c_uint, nk: usize, dk: *const f64, du: *mut f64) -> $crate::ffi::Status;
+            fmi2SetRealInputDerivatives => set_real_input_derivatives(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, order: *const ::std::ffi::c_int, v: *const f64) -> $crate::ffi::Status;
+            fmi2GetRealOutputDerivatives => get_real_output_derivatives(c: $crate::ffi::Component, vr: *const ::std::ffi::c_uint, nvr: usize, order: *const ::std::ffi::c_int, v: *mut f64) -> $crate::ffi::Status;
+            fmi2DoStep => do_step(c: $crate::ffi::Component, t: f64, h: f64, no_prior: ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2CancelStep => cancel_step(c: $crate::ffi::Component) -> $crate::ffi::Status;
+            fmi2GetStatus => get_status(c: $crate::ffi::Component, kind: ::std::ffi::c_int, v: *mut ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2GetRealStatus => get_real_status(c: $crate::ffi::Component, kind: ::std::ffi::c_int, v: *mut f64) -> $crate::ffi::Status;
+            fmi2GetIntegerStatus => get_integer_status(c: $crate::ffi::Component, kind: ::std::ffi::c_int, v: *mut ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2GetBooleanStatus => get_boolean_status(c: $crate::ffi::Component, kind: ::std::ffi::c_int, v: *mut ::std::ffi::c_int) -> $crate::ffi::Status;
+            fmi2GetStringStatus => get_string_status(c: $crate::ffi::Component, kind: ::std::ffi::c_int, v: *mut *const ::std::ffi::c_char) -> $crate::ffi::Status;
+        );
+    };
+}
+
+/// The expansion of [`export_fmi2!`]: one `#[no_mangle]` forwarder each.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2 {
+    ($model:ty; $($c_name:ident => $glue:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+        $(
+            /// FMI 2.0 function of the same name.
+            ///
+            /// # Safety
+            /// Called by an FMI master with the arguments the FMI 2.0 standard
+            /// prescribes for this function; the glue checks NULL pointers,
+            /// value references and the state machine.
+            #[no_mangle]
+            pub unsafe extern "C" fn $c_name($($arg: $ty),*) -> $ret {
+                $crate::ffi::$glue::<$model>($($arg),*)
+            }
+        )*
+    };
+}

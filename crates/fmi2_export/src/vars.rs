@@ -1,0 +1,359 @@
+//! The variable table a model hands to the glue: one row per variable, in
+//! value-reference order (the row index is the value reference). The same
+//! rows drive fmi2Get*/fmi2Set* ([`crate::instance`]) and generate the
+//! ModelVariables of modelDescription.xml ([`variables`]), so no value
+//! reference, unit or start value is written twice.
+//!
+//! `C` is the model's parameter set (its start values are `C::default()`),
+//! `S` what its outputs read (a snapshot computed once after each change).
+
+use crate::blob::{BlobError, Reader, Writer};
+use model_description::{Causality, Initial, VarType, Variability, Variable};
+
+/// How the glue reaches a variable.
+pub enum Access<C, S> {
+    /// the independent variable
+    Time,
+    /// a parameter; Integer and Boolean values pass as f64
+    Param {
+        get: fn(&C) -> f64,
+        set: fn(&mut C, f64),
+    },
+    /// a value computed from the parameters
+    Calculated(fn(&C) -> f64),
+    /// input slot k of the model (0, 1, ... in the order the model reads them)
+    Input(usize),
+    /// an output read from the snapshot
+    Output(fn(&S) -> f64),
+}
+
+// Manual impls: fn pointers are Copy whatever C and S are.
+impl<C, S> Clone for Access<C, S> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<C, S> Copy for Access<C, S> {}
+
+/// One row of the table.
+pub struct Var<C, S> {
+    pub name: &'static str,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: &'static str,
+    pub display_unit: &'static str,
+    pub description: &'static str,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub access: Access<C, S>,
+}
+
+impl<C, S> Clone for Var<C, S> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<C, S> Copy for Var<C, S> {}
+
+impl<C, S> Var<C, S> {
+    /// Finite and within the row's min/max.
+    pub fn admits(&self, x: f64) -> bool {
+        x.is_finite() && self.min.is_none_or(|m| x >= m) && self.max.is_none_or(|m| x <= m)
+    }
+
+    /// The rule `admits` checks, for error messages.
+    pub fn range_rule(&self) -> String {
+        match (self.min, self.max) {
+            (Some(l), Some(h)) => format!("must be finite and in [{l:?}, {h:?}]"),
+            (Some(l), None) => format!("must be finite and >= {l:?}"),
+            (None, Some(h)) => format!("must be finite and <= {h:?}"),
+            (None, None) => "must be finite".into(),
+        }
+    }
+
+    /// The row with `display_unit` set (e.g. deg for a variable in rad).
+    pub fn shown_in(mut self, display_unit: &'static str) -> Self {
+        self.display_unit = display_unit;
+        self
+    }
+
+    /// The row as a discrete Integer (e.g. a counter output).
+    pub fn integer(mut self) -> Self {
+        self.ty = VarType::Integer;
+        if self.variability == Variability::Continuous {
+            self.variability = Variability::Discrete;
+        }
+        self
+    }
+
+    /// The independent variable `time`.
+    pub const fn time() -> Self {
+        Var {
+            name: "time",
+            ty: VarType::Real,
+            causality: Causality::Independent,
+            variability: Variability::Continuous,
+            unit: "s",
+            display_unit: "",
+            description: "Simulation time",
+            min: None,
+            max: None,
+            access: Access::Time,
+        }
+    }
+
+    /// A Real parameter (fixed, initial exact, start from `C::default()`).
+    pub const fn param(
+        name: &'static str,
+        unit: &'static str,
+        min: Option<f64>,
+        max: Option<f64>,
+        description: &'static str,
+        get: fn(&C) -> f64,
+        set: fn(&mut C, f64),
+    ) -> Self {
+        Var {
+            name,
+            ty: VarType::Real,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            unit,
+            display_unit: "",
+            description,
+            min,
+            max,
+            access: Access::Param { get, set },
+        }
+    }
+
+    /// A calculated parameter.
+    pub const fn calculated(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        get: fn(&C) -> f64,
+    ) -> Self {
+        Var {
+            name,
+            ty: VarType::Real,
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            unit,
+            display_unit: "",
+            description,
+            min: None,
+            max: None,
+            access: Access::Calculated(get),
+        }
+    }
+
+    /// A continuous Real input, model input slot `k`, start 0.
+    pub const fn input(
+        name: &'static str,
+        unit: &'static str,
+        k: usize,
+        description: &'static str,
+    ) -> Self {
+        Var {
+            name,
+            ty: VarType::Real,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            unit,
+            display_unit: "",
+            description,
+            min: None,
+            max: None,
+            access: Access::Input(k),
+        }
+    }
+
+    /// A continuous Real output.
+    pub const fn output(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        get: fn(&S) -> f64,
+    ) -> Self {
+        Var {
+            name,
+            ty: VarType::Real,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            unit,
+            display_unit: "",
+            description,
+            min: None,
+            max: None,
+            access: Access::Output(get),
+        }
+    }
+}
+
+/// A Real parameter row for a field path of the parameter type `$cfg`:
+/// `real_param!(Config, "m_s", "kg", Some(0.0), None, "Sprung mass", car.m_s)`.
+#[macro_export]
+macro_rules! real_param {
+    ($cfg:ty, $name:literal, $unit:literal, $min:expr, $max:expr, $desc:literal, $($field:tt)+) => {
+        $crate::vars::Var::param(
+            $name,
+            $unit,
+            $min,
+            $max,
+            $desc,
+            |c: &$cfg| c.$($field)+,
+            |c: &mut $cfg, v: f64| c.$($field)+ = v,
+        )
+    };
+}
+
+/// An Integer parameter row (an enumeration or a count) for an integer
+/// field of `$cfg`; the field's type is whatever `as` converts to.
+#[macro_export]
+macro_rules! int_param {
+    ($cfg:ty, $name:literal, $min:expr, $max:expr, $desc:literal, $($field:tt)+) => {
+        $crate::vars::Var {
+            ty: $crate::VarType::Integer,
+            ..$crate::vars::Var::param(
+                $name,
+                "",
+                Some($min),
+                Some($max),
+                $desc,
+                |c: &$cfg| c.$($field)+ as f64,
+                |c: &mut $cfg, v: f64| c.$($field)+ = v as _,
+            )
+        }
+    };
+}
+
+/// A Boolean parameter row for a `bool` field of `$cfg`.
+#[macro_export]
+macro_rules! flag_param {
+    ($cfg:ty, $name:literal, $desc:literal, $($field:tt)+) => {
+        $crate::vars::Var {
+            ty: $crate::VarType::Boolean,
+            ..$crate::vars::Var::param(
+                $name,
+                "",
+                None,
+                None,
+                $desc,
+                |c: &$cfg| if c.$($field)+ { 1.0 } else { 0.0 },
+                |c: &mut $cfg, v: f64| c.$($field)+ = v != 0.0,
+            )
+        }
+    };
+}
+
+/// The ModelVariables of modelDescription.xml, from the table: value
+/// reference = row index, start values of parameters from `defaults`,
+/// inputs start at 0.
+pub fn variables<C, S>(table: &[Var<C, S>], defaults: &C) -> Vec<Variable> {
+    table
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Variable {
+            name: v.name,
+            value_reference: i as u32,
+            ty: v.ty,
+            causality: v.causality,
+            variability: v.variability,
+            initial: match v.causality {
+                Causality::Parameter => Some(Initial::Exact),
+                Causality::CalculatedParameter | Causality::Output => Some(Initial::Calculated),
+                _ => None,
+            },
+            start: match v.access {
+                Access::Param { get, .. } => Some(get(defaults)),
+                Access::Input(_) => Some(0.0),
+                _ => None,
+            },
+            unit: v.unit,
+            display_unit: v.display_unit,
+            description: v.description,
+            min: v.min,
+            max: v.max,
+        })
+        .collect()
+}
+
+/// Value reference of a variable by name.
+pub fn vr_of<C, S>(table: &[Var<C, S>], name: &str) -> Option<u32> {
+    table.iter().position(|v| v.name == name).map(|i| i as u32)
+}
+
+/// Number of input slots the table uses (highest `Input(k)` + 1).
+pub fn n_inputs<C, S>(table: &[Var<C, S>]) -> usize {
+    table
+        .iter()
+        .filter_map(|v| match v.access {
+            Access::Input(k) => Some(k + 1),
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// Writes every parameter, in table order.
+pub fn save_params<C, S>(table: &[Var<C, S>], cfg: &C, w: &mut Writer) {
+    for v in table {
+        if let Access::Param { get, .. } = v.access {
+            w.f64(get(cfg));
+        }
+    }
+}
+
+/// The inverse of [`save_params`], starting from `C::default()`; a value
+/// outside its row's range is refused (a forged blob).
+pub fn load_params<C: Default, S>(table: &[Var<C, S>], r: &mut Reader) -> Result<C, BlobError> {
+    let mut cfg = C::default();
+    for v in table {
+        if let Access::Param { set, .. } = v.access {
+            let x = r.f64()?;
+            if !v.admits(x) {
+                return Err(BlobError::Invalid("parameter (out of its declared range)"));
+            }
+            set(&mut cfg, x);
+        }
+    }
+    Ok(cfg)
+}
+
+/// A parameter refused by the table's ranges or by the model's own rules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    pub name: &'static str,
+    pub value: f64,
+    pub rule: String,
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} = {:?} is invalid: {}",
+            self.name, self.value, self.rule
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// Every parameter within the min/max its row declares.
+pub fn check_ranges<C, S>(table: &[Var<C, S>], cfg: &C) -> Result<(), ParamError> {
+    for v in table {
+        if let Access::Param { get, .. } = v.access {
+            let x = get(cfg);
+            if !v.admits(x) {
+                return Err(ParamError {
+                    name: v.name,
+                    value: x,
+                    rule: v.range_rule(),
+                });
+            }
+        }
+    }
+    Ok(())
+}

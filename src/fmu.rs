@@ -1,0 +1,112 @@
+//! FullCar as a model of the FMI glue ([`fmi2_export`]): the run ([`Sim`])
+//! behind the variable table ([`crate::vars`]). This adapter is all the
+//! FMI layer sees of the car, and all the car sees of FMI.
+
+use crate::blob::{BlobError, Reader, Writer};
+use crate::model::NX;
+use crate::road::Ramp;
+use crate::sim::{Config, Inputs, Sim};
+use crate::vars::{Snapshot, STATE_NAMES, VARS};
+use fmi2_export::{Model, ParamError};
+use std::sync::OnceLock;
+
+impl Model for Sim {
+    type Config = Config;
+    type Snapshot = Snapshot;
+    const NAME: &'static str = "FullCar";
+
+    fn vars() -> &'static [crate::vars::Var] {
+        &VARS
+    }
+
+    fn guid() -> &'static str {
+        static GUID: OnceLock<String> = OnceLock::new();
+        GUID.get_or_init(|| crate::vars::model_description().guid())
+    }
+
+    fn new(cfg: Config) -> Sim {
+        Sim::new(cfg)
+    }
+
+    fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    fn config_mut(&mut self) -> &mut Config {
+        &mut self.cfg
+    }
+
+    /// The experiment tolerance is the solver's (SPEC 2, section 3).
+    fn set_tolerance(&mut self, tol: f64) {
+        self.cfg.tolerance = tol;
+    }
+
+    fn start(&mut self, t0: f64) -> Result<(), ParamError> {
+        Sim::start(self, t0).map_err(|e| ParamError {
+            name: e.name,
+            value: e.value,
+            rule: e.rule,
+        })
+    }
+
+    fn is_started(&self) -> bool {
+        Sim::is_started(self)
+    }
+
+    fn t(&self) -> f64 {
+        Sim::t(self)
+    }
+
+    /// Slots 0..3 are road_in_fl..rr, 4..7 f_act_fl..rr (the `input!` rows).
+    fn set_inputs(&mut self, inputs: &[Ramp]) {
+        let mut x = Inputs::default();
+        for (k, r) in inputs.iter().enumerate() {
+            match k {
+                0..4 => x.road[k] = *r,
+                _ => x.f_act[k - 4] = *r,
+            }
+        }
+        Sim::set_inputs(self, x);
+    }
+
+    fn advance(&mut self, t_end: f64) -> Result<(), String> {
+        Sim::advance(self, t_end).map_err(|e| e.to_string())
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot::of(self)
+    }
+
+    fn snapshot_is_finite(s: &Snapshot) -> bool {
+        s.is_finite()
+    }
+
+    /// Positions and velocities: the state derivative (Eq. 5-7).
+    fn output_derivative(s: &Snapshot, vr: usize) -> Option<f64> {
+        let name = VARS.get(vr)?.name;
+        let i = STATE_NAMES.iter().position(|&n| n == name)?;
+        debug_assert!(i < NX);
+        Some(s.dx[i])
+    }
+
+    /// The tolerance is not a table parameter, so it is saved here.
+    fn save(&self, w: &mut Writer) {
+        w.f64(self.cfg.tolerance);
+        Sim::save(self, w);
+    }
+
+    fn load(mut cfg: Config, r: &mut Reader) -> Result<Sim, BlobError> {
+        cfg.tolerance = r.f64()?;
+        Sim::load(cfg, r)
+    }
+
+    fn summary(&self) -> Option<String> {
+        let c = self.counters();
+        Some(format!(
+            "solver statistics: {} accepted steps, {} rejected steps, {} right-hand-side evaluations",
+            c.accepted, c.rejected, c.nfev
+        ))
+    }
+}
+
+fmi2_export::export_fmi2!(Sim);
