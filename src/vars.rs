@@ -7,7 +7,7 @@
 use crate::model::{FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use crate::sim::{Config, Sim, Stats, N_MAX};
 use crate::solver::Counters;
-use model_description::{BaseUnit, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Unit};
+use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
 use std::sync::LazyLock;
 
 /// A row of FullCar's table (the glue's row type for this model).
@@ -462,64 +462,33 @@ pub fn vr(name: &str) -> Option<u32> {
     fmi2_export::vars::vr_of(&VARS, name)
 }
 
-fn base(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
-    BaseUnit {
-        kg,
-        m,
-        s,
-        rad,
-        factor: 1.0,
-        offset: 0.0,
-    }
-}
-
 fn units() -> Vec<Unit> {
-    let plain = |name, base: Option<BaseUnit>| Unit {
-        name,
-        base,
-        display_units: vec![],
-    };
-    let mut deg_base = base(0, 0, 0, 1);
-    deg_base.factor = std::f64::consts::PI / 180.0;
-    let to_deg = DisplayUnit {
-        name: "deg",
-        factor: 180.0 / std::f64::consts::PI,
-        offset: 0.0,
-    };
-    let to_deg_s = DisplayUnit {
-        name: "deg/s",
-        factor: 180.0 / std::f64::consts::PI,
-        offset: 0.0,
-    };
+    let deg = 180.0 / std::f64::consts::PI;
     vec![
-        plain("1", Some(base(0, 0, 0, 0))),
-        plain("s", Some(base(0, 0, 1, 0))),
-        plain("Hz", Some(base(0, 0, -1, 0))),
-        plain("m", Some(base(0, 1, 0, 0))),
-        plain("m/s", Some(base(0, 1, -1, 0))),
-        plain("m/s2", Some(base(0, 1, -2, 0))),
-        Unit {
-            name: "rad",
-            base: Some(base(0, 0, 0, 1)),
-            display_units: vec![to_deg],
-        },
-        Unit {
-            name: "rad/s",
-            base: Some(base(0, 0, -1, 1)),
-            display_units: vec![to_deg_s],
-        },
-        plain("rad/s2", Some(base(0, 0, -2, 1))),
-        plain("deg", Some(deg_base)),
-        plain("kg", Some(base(1, 0, 0, 0))),
-        plain("kg.m2", Some(base(1, 2, 0, 0))),
-        plain("N", Some(base(1, 1, -2, 0))),
-        plain("N.m", Some(base(1, 2, -2, 0))),
-        plain("N.m/rad", Some(base(1, 2, -2, -1))),
-        plain("N/m", Some(base(1, 0, -2, 0))),
-        plain("N/m3", Some(base(1, -2, -2, 0))),
-        plain("N.s/m", Some(base(1, 0, -1, 0))),
+        Unit::si("1", 0, 0, 0, 0),
+        Unit::si("s", 0, 0, 1, 0),
+        Unit::si("Hz", 0, 0, -1, 0),
+        Unit::si("m", 0, 1, 0, 0),
+        Unit::si("m/s", 0, 1, -1, 0),
+        Unit::si("m/s2", 0, 1, -2, 0),
+        Unit::si("rad", 0, 0, 0, 1).shown_in("deg", deg),
+        Unit::si("rad/s", 0, 0, -1, 1).shown_in("deg/s", deg),
+        Unit::si("rad/s2", 0, 0, -2, 1),
+        Unit::deg(),
+        Unit::si("kg", 1, 0, 0, 0),
+        Unit::si("kg.m2", 1, 2, 0, 0),
+        Unit::si("N", 1, 1, -2, 0),
+        Unit::si("N.m", 1, 2, -2, 0),
+        Unit::si("N.m/rad", 1, 2, -2, -1),
+        Unit::si("N/m", 1, 0, -2, 0),
+        Unit::si("N/m3", 1, -2, -2, 0),
+        Unit::si("N.s/m", 1, 0, -1, 0),
         // N (s/m)^0.5 has half-integer SI exponents: no BaseUnit can say it
-        plain("N.s0.5/m0.5", None),
+        Unit {
+            name: "N.s0.5/m0.5",
+            base: None,
+            display_units: vec![],
+        },
     ]
 }
 

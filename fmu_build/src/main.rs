@@ -37,11 +37,18 @@ struct FmuCrate {
 }
 
 /// The FMUs of the workspace.
-const FMUS: &[FmuCrate] = &[FmuCrate {
-    package: "fullcar",
-    lib_stem: "fullcar",
-    describe: fullcar::model_description,
-}];
+const FMUS: &[FmuCrate] = &[
+    FmuCrate {
+        package: "fullcar",
+        lib_stem: "fullcar",
+        describe: fullcar::model_description,
+    },
+    FmuCrate {
+        package: "road_fmu",
+        lib_stem: "road_fmu",
+        describe: road::fmu::model_description,
+    },
+];
 
 const USAGE: &str = "\
 usage: cargo xtask <command>

@@ -153,6 +153,53 @@ impl Default for BaseUnit {
     }
 }
 
+impl BaseUnit {
+    /// kg^kg m^m s^s rad^rad with factor 1 and offset 0.
+    pub const fn si(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
+        BaseUnit {
+            kg,
+            m,
+            s,
+            rad,
+            factor: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+impl Unit {
+    /// A coherent SI unit: kg^kg m^m s^s rad^rad, no display units.
+    pub fn si(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
+        Unit {
+            name,
+            base: Some(BaseUnit::si(kg, m, s, rad)),
+            display_units: vec![],
+        }
+    }
+
+    /// The degree: rad with factor pi/180 (value in rad = pi/180 * value in deg).
+    pub fn deg() -> Unit {
+        Unit {
+            name: "deg",
+            base: Some(BaseUnit {
+                factor: std::f64::consts::PI / 180.0,
+                ..BaseUnit::si(0, 0, 0, 1)
+            }),
+            display_units: vec![],
+        }
+    }
+
+    /// The unit with one more display unit (display = factor * value + offset).
+    pub fn shown_in(mut self, name: &'static str, factor: f64) -> Unit {
+        self.display_units.push(DisplayUnit {
+            name,
+            factor,
+            offset: 0.0,
+        });
+        self
+    }
+}
+
 impl VarType {
     /// The element name in ModelVariables: `Real`, `Integer` or `Boolean`.
     pub fn as_str(self) -> &'static str {

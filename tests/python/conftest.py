@@ -1,7 +1,8 @@
 """Shared fixtures for the Python tests of FullCar.
 
-* ``fmu_path``: ``target/fmu/FullCar.fmu`` (relative to the repo root). A
-  missing FMU is a test FAILURE, not a skip: build it with ``cargo xtask bundle``.
+* ``fmu_path``: ``target/fmu/FullCar.fmu`` (relative to the repo root), and
+  ``road_fmu_path``: ``target/fmu/Road.fmu``. A missing FMU is a test
+  FAILURE, not a skip: build them with ``cargo xtask bundle``.
 * ``fmu_unzipped`` / ``model_description``: the FMU extracted once per session
   (simulate_fmu on a folder avoids re-extracting the archive on every run).
 * ``reference_run``: memoised :func:`reference.simulate` (the 20 s reference
@@ -22,6 +23,7 @@ import pytest
 HERE = Path(__file__).resolve().parent
 REPO_ROOT = HERE.parents[1]
 FMU_PATH = REPO_ROOT / "target" / "fmu" / "FullCar.fmu"
+ROAD_FMU_PATH = REPO_ROOT / "target" / "fmu" / "Road.fmu"
 
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
@@ -40,6 +42,14 @@ def fmu_path() -> Path:
         pytest.fail(f"{FMU_PATH.relative_to(REPO_ROOT)} does not exist: build it with "
                     f"`cargo xtask bundle` before running the FMU tests", pytrace=False)
     return FMU_PATH
+
+
+@pytest.fixture(scope="session")
+def road_fmu_path() -> Path:
+    if not ROAD_FMU_PATH.is_file():
+        pytest.fail(f"{ROAD_FMU_PATH.relative_to(REPO_ROOT)} does not exist: build it with "
+                    f"`cargo xtask bundle` before running the FMU tests", pytrace=False)
+    return ROAD_FMU_PATH
 
 
 @pytest.fixture(scope="session")

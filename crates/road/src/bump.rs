@@ -18,4 +18,16 @@ impl Bump {
             0.0
         }
     }
+
+    /// dz/dx \[m/m\]: pi H / L sin(2 pi u) on the bump, 0 elsewhere
+    /// (continuous, 0 at both ends).
+    pub fn slope_at(&self, x: f64) -> f64 {
+        let u = (x - self.x0) / self.length;
+        if (0.0..=1.0).contains(&u) {
+            std::f64::consts::PI * self.height / self.length
+                * (2.0 * std::f64::consts::PI * u).sin()
+        } else {
+            0.0
+        }
+    }
 }

@@ -50,6 +50,17 @@ impl Track {
             .sum()
     }
 
+    /// dz/dx \[m/m\]: - sum A_i k_i sin(k_i x + phi_i).
+    pub fn slope_at(&self, x: f64) -> f64 {
+        -self
+            .amp
+            .iter()
+            .zip(&self.k)
+            .zip(&self.phase)
+            .map(|((a, k), p)| a * k * (k * x + p).sin())
+            .sum::<f64>()
+    }
+
     /// Variance of the track, sum of A_i^2 / 2 \[m^2\].
     pub fn variance(&self) -> f64 {
         self.amp.iter().map(|a| 0.5 * a * a).sum()

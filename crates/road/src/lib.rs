@@ -1,5 +1,6 @@
-//! Road-profile generator for the FullCar model (issue 4): the pure model,
-//! with no FMI in it.
+//! Road-profile generator for the FullCar model (issue 4). The profiles
+//! know nothing of FMI; [`fmu`] is the Road FMU's variable table and its
+//! adapter to the FMI glue, exported by the cdylib crate `road_fmu`.
 //!
 //! Three profiles, chosen by [`Kind`]:
 //! - [`Kind::SquareWave`]: SPEC 1.4 / paper Eq. 10, a function of TIME:
@@ -23,6 +24,7 @@
 //! on anything but the parameters (own PRNG, no dependencies).
 
 mod bump;
+pub mod fmu;
 pub mod iso;
 mod params;
 mod rng;
@@ -107,6 +109,51 @@ impl Road {
                     1.0
                 };
                 [w * tr[0].height_at(x), w * tr[1].height_at(x)]
+            }
+        }
+    }
+
+    /// Slopes dz/dx of the left and right tracks at distance x (0 for x < 0),
+    /// the derivative of [`Road::tracks_at`] (fade-in by the product rule).
+    pub fn track_slopes_at(&self, x: f64) -> [f64; 2] {
+        if x < 0.0 || x.is_nan() {
+            return [0.0, 0.0];
+        }
+        match &self.profile {
+            Profile::Square(_) => [0.0, 0.0],
+            Profile::Bump(b) => {
+                let s = b.slope_at(x);
+                match self.params.bump_side {
+                    BumpSide::Both => [s, s],
+                    BumpSide::Left => [s, 0.0],
+                    BumpSide::Right => [0.0, s],
+                }
+            }
+            Profile::Iso(tr) => {
+                let fade = self.params.fade_in;
+                let (w, dw) = if x < fade {
+                    let a = PI * x / fade;
+                    (0.5 * (1.0 - a.cos()), 0.5 * PI / fade * a.sin())
+                } else {
+                    (1.0, 0.0)
+                };
+                [0, 1].map(|j| w * tr[j].slope_at(x) + dw * tr[j].height_at(x))
+            }
+        }
+    }
+
+    /// Time derivatives (fl, fr, rl, rr) \[m/s\] of [`Road::heights`]: v dz/dx
+    /// for the bump and the random road; 0 for the square wave between its
+    /// edges (at an edge the height jumps and has no derivative).
+    pub fn rates(&self, t: f64) -> [f64; 4] {
+        match &self.profile {
+            Profile::Square(_) => [0.0; 4],
+            _ => {
+                let v = self.params.v;
+                let x = v * t;
+                let [fl, fr] = self.track_slopes_at(x);
+                let [rl, rr] = self.track_slopes_at(x - self.params.wheelbase);
+                [fl, fr, rl, rr].map(|s| v * s)
             }
         }
     }

@@ -501,3 +501,34 @@ fn invalid_parameters_are_refused_by_name() {
         assert!(Road::new(RoadParams { kind, ..d() }).is_ok());
     }
 }
+
+/// The analytic rates against central differences of the heights (an
+/// independent check of the derivative formulas, fade-in included).
+#[test]
+fn rates_are_the_time_derivative_of_the_heights() {
+    let mut bump = bump_params();
+    bump.bump_side = BumpSide::Left;
+    for p in [iso_params(4, 7), bump] {
+        let r = Road::new(p).unwrap();
+        let dt = 1e-6;
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for i in 0..4000 {
+            let t = 0.0007 + i as f64 * 0.00123;
+            let (a, b) = (r.heights(t - dt), r.heights(t + dt));
+            let rate = r.rates(t);
+            for j in 0..4 {
+                let fd = (b[j] - a[j]) / (2.0 * dt);
+                worst = worst.max((fd - rate[j]).abs());
+                scale = scale.max(rate[j].abs());
+            }
+        }
+        assert!(scale > 1e-3, "the profile moves: max rate {scale}");
+        assert!(
+            worst < 1e-6 * scale.max(1.0),
+            "rates differ from central differences by {worst:e} (max rate {scale})"
+        );
+    }
+    let sq = square(0.08, 9.67, 0.0, 180.0);
+    assert_eq!(sq.rates(0.3), [0.0; 4]);
+}

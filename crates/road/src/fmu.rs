@@ -1,0 +1,280 @@
+//! The Road FMU's face to the FMI glue ([`fmi2_export`]): its variable
+//! table (value reference = row index; it also writes modelDescription.xml)
+//! and the [`Model`] adapter. The road itself ([`crate::Road`]) knows
+//! nothing of FMI; the cdylib crate `road_fmu` exports this model.
+//!
+//! The road has no inputs and no solver: a doStep moves the time, and the
+//! outputs are the heights under the four wheels at the communication point
+//! (right-continuous at square-wave edges), with their time derivatives
+//! through fmi2GetRealOutputDerivatives, so that a master can hand FullCar
+//! ramps (fmi2SetRealInputDerivatives) instead of steps.
+
+use crate::{BumpSide, Kind, Road, RoadParams, MAX_HARMONICS};
+use fmi2_export::blob::{BlobError, Reader, Writer};
+use fmi2_export::{int_param, real_param, Model, ParamError, Var, VarType};
+use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
+use std::sync::{LazyLock, OnceLock};
+
+/// What the outputs read.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Snapshot {
+    pub t: f64,
+    /// heights fl, fr, rl, rr \[m\]
+    pub z: [f64; 4],
+    /// their time derivatives \[m/s\]
+    pub dz: [f64; 4],
+    /// distance travelled by the front axle, v t \[m\]
+    pub x_front: f64,
+    /// its derivative, the speed v \[m/s\]
+    pub v: f64,
+}
+
+type Row = Var<RoadParams, Snapshot>;
+
+macro_rules! param {
+    ($($t:tt)+) => { real_param!(RoadParams, $($t)+) };
+}
+
+/// An Integer row for an enumeration field, through its index.
+fn enumeration(
+    name: &'static str,
+    n: u32,
+    description: &'static str,
+    get: fn(&RoadParams) -> f64,
+    set: fn(&mut RoadParams, f64),
+) -> Row {
+    Var {
+        ty: VarType::Integer,
+        ..Var::param(
+            name,
+            "",
+            Some(0.0),
+            Some(f64::from(n - 1)),
+            description,
+            get,
+            set,
+        )
+    }
+}
+
+const KINDS: [Kind; 3] = [Kind::SquareWave, Kind::Bump, Kind::Iso8608];
+const SIDES: [BumpSide; 3] = [BumpSide::Both, BumpSide::Left, BumpSide::Right];
+
+const POS: Option<f64> = Some(0.0);
+
+/// Output row names of the heights, in corner order.
+const Z_NAMES: [&str; 4] = ["z_fl", "z_fr", "z_rl", "z_rr"];
+
+/// The table. Its order is the value-reference order.
+pub static VARS: LazyLock<Vec<Row>> = LazyLock::new(|| {
+    vec![
+        Var::time(),
+        enumeration(
+            "road_kind",
+            3,
+            "Profile: 0 = square wave of paper Eq. 10 (in time), 1 = 1-cos bump, 2 = ISO 8608 random road (in distance)",
+            |c| KINDS.iter().position(|&k| k == c.kind).unwrap_or(0) as f64,
+            |c, v| c.kind = KINDS[v as usize],
+        ),
+        param!("road_h", "m", Some(-1.0), Some(1.0), "Square-wave amplitude h, Eq. 10", h),
+        param!("road_f", "Hz", POS, Some(1000.0), "Square-wave frequency f, Eq. 10; > 0", f),
+        param!("road_alpha", "deg", Some(-360.0), Some(360.0), "Square-wave phase alpha of the right wheels, Eq. 10", alpha_deg),
+        param!("road_beta", "deg", Some(-360.0), Some(360.0), "Square-wave phase beta of the rear wheels, Eq. 10", beta_deg),
+        param!("bump_height", "m", Some(-1.0), Some(1.0), "Bump height H (negative: a pothole)", bump_height),
+        param!("bump_length", "m", POS, Some(1000.0), "Bump length L along the road; > 0", bump_length),
+        param!("bump_x0", "m", POS, None, "Distance of the bump's start from the front axle's start position; >= 0", bump_x0),
+        enumeration(
+            "bump_side",
+            3,
+            "Tracks with the bump: 0 = both, 1 = left, 2 = right",
+            |c| SIDES.iter().position(|&s| s == c.bump_side).unwrap_or(0) as f64,
+            |c, v| c.bump_side = SIDES[v as usize],
+        ),
+        int_param!(RoadParams, "iso_class", 0.0, 7.0, "ISO 8608 road class: 0 = A (very good) ... 7 = H (very poor)", iso_class),
+        int_param!(RoadParams, "seed", 0.0, f64::from(i32::MAX), "Seed of the random phases (same seed, same road)", seed),
+        param!("n_min", "1/m", POS, None, "Lowest spatial frequency of the random road [cycles/m]; > 0", n_min),
+        param!("n_max", "1/m", POS, None, "Highest spatial frequency of the random road [cycles/m]; > n_min", n_max),
+        int_param!(RoadParams, "harmonics", 1.0, f64::from(MAX_HARMONICS), "Number of cosines per track of the random road", harmonics),
+        param!("fade_in", "m", POS, None, "Length over which the random road rises smoothly from 0; >= 0", fade_in),
+        param!("v", "m/s", POS, Some(1000.0), "Vehicle speed; the rear wheels follow the front ones (a + b)/v later; > 0", v),
+        param!("wheelbase", "m", POS, Some(100.0), "Wheelbase a + b (FullCar's default: 1.4 + 1.7 m); > 0", wheelbase),
+        param!("track", "m", POS, Some(100.0), "Track width s; the left and right tracks are independent profiles; > 0", track),
+        Var::output(Z_NAMES[0], "m", "Road height under the front-left wheel", |o: &Snapshot| o.z[0]),
+        Var::output(Z_NAMES[1], "m", "Road height under the front-right wheel", |o: &Snapshot| o.z[1]),
+        Var::output(Z_NAMES[2], "m", "Road height under the rear-left wheel", |o: &Snapshot| o.z[2]),
+        Var::output(Z_NAMES[3], "m", "Road height under the rear-right wheel", |o: &Snapshot| o.z[3]),
+        Var::output("x_front", "m", "Distance travelled by the front axle, v t", |o: &Snapshot| o.x_front),
+    ]
+});
+
+/// The interface of Road.fmu, generated from [`VARS`].
+pub fn model_description() -> Fmu {
+    Fmu {
+        model_name: "Road",
+        description:
+            "Road profile under the four wheels of a car: the square wave of paper Eq. 10, \
+                      a 1-cos bump, or a seeded ISO 8608 random road, with the wheelbase delay",
+        author: "FullCar developers",
+        version: env!("CARGO_PKG_VERSION"),
+        generation_tool: concat!("fullcar fmu_build ", env!("CARGO_PKG_VERSION")),
+        co_simulation: CoSimulation {
+            model_identifier: "Road",
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 1,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+        },
+        units: vec![
+            Unit::si("s", 0, 0, 1, 0),
+            Unit::si("Hz", 0, 0, -1, 0),
+            Unit::si("m", 0, 1, 0, 0),
+            Unit::si("m/s", 0, 1, -1, 0),
+            Unit::si("1/m", 0, -1, 0, 0),
+            Unit::deg(),
+        ],
+        log_categories: fmi2_export::log::LOG_CATEGORIES.to_vec(),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            tolerance: 1e-6,
+            step_size: 1e-3,
+        },
+        variables: fmi2_export::vars::variables(&VARS, &RoadParams::default()),
+    }
+}
+
+/// Value reference of a Road variable by name.
+pub fn vr(name: &str) -> Option<u32> {
+    fmi2_export::vars::vr_of(&VARS, name)
+}
+
+/// A Road run: the parameters, the road built from them at start, the time.
+#[derive(Debug, Clone)]
+pub struct RoadFmu {
+    params: RoadParams,
+    road: Option<Road>,
+    t: f64,
+    steps: u64,
+}
+
+impl Model for RoadFmu {
+    type Config = RoadParams;
+    type Snapshot = Snapshot;
+    const NAME: &'static str = "Road";
+
+    fn vars() -> &'static [Row] {
+        &VARS
+    }
+
+    fn guid() -> &'static str {
+        static GUID: OnceLock<String> = OnceLock::new();
+        GUID.get_or_init(|| model_description().guid())
+    }
+
+    fn new(params: RoadParams) -> RoadFmu {
+        RoadFmu {
+            params,
+            road: None,
+            t: 0.0,
+            steps: 0,
+        }
+    }
+
+    fn config(&self) -> &RoadParams {
+        &self.params
+    }
+
+    fn config_mut(&mut self) -> &mut RoadParams {
+        &mut self.params
+    }
+
+    /// Builds the profile (for ISO 8608: draws the phases from the seed).
+    fn start(&mut self, t0: f64) -> Result<(), ParamError> {
+        let road = Road::new(self.params.clone()).map_err(|e| ParamError {
+            name: e.name,
+            value: e.value,
+            rule: e.rule.into(),
+        })?;
+        self.road = Some(road);
+        self.t = t0;
+        self.steps = 0;
+        Ok(())
+    }
+
+    fn is_started(&self) -> bool {
+        self.road.is_some()
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn set_inputs(&mut self, _inputs: &[fmi2_export::Ramp]) {}
+
+    fn advance(&mut self, t_end: f64) -> Result<(), String> {
+        self.t = t_end;
+        self.steps += 1;
+        Ok(())
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        match &self.road {
+            Some(r) => Snapshot {
+                t: self.t,
+                z: r.heights(self.t),
+                dz: r.rates(self.t),
+                x_front: self.params.v * self.t,
+                v: self.params.v,
+            },
+            None => Snapshot::default(),
+        }
+    }
+
+    fn snapshot_is_finite(s: &Snapshot) -> bool {
+        [s.t, s.x_front, s.v]
+            .iter()
+            .chain(&s.z)
+            .chain(&s.dz)
+            .all(|v| v.is_finite())
+    }
+
+    fn output_derivative(s: &Snapshot, vr: usize) -> Option<f64> {
+        let name = VARS.get(vr)?.name;
+        match name {
+            "x_front" => Some(s.v),
+            _ => Z_NAMES.iter().position(|&n| n == name).map(|j| s.dz[j]),
+        }
+    }
+
+    /// The profile is rebuilt from the parameters on load (deterministic).
+    fn save(&self, w: &mut Writer) {
+        w.bool(self.road.is_some());
+        w.f64(self.t);
+        w.u64(self.steps);
+    }
+
+    fn load(params: RoadParams, r: &mut Reader) -> Result<RoadFmu, BlobError> {
+        let started = r.bool()?;
+        let t = r.f64()?;
+        let steps = r.u64()?;
+        if !t.is_finite() {
+            return Err(BlobError::Invalid("time"));
+        }
+        let road = if started {
+            Some(Road::new(params.clone()).map_err(|_| BlobError::Invalid("parameter set"))?)
+        } else {
+            None
+        };
+        Ok(RoadFmu {
+            params,
+            road,
+            t,
+            steps,
+        })
+    }
+
+    fn summary(&self) -> Option<String> {
+        Some(format!("{} communication steps", self.steps))
+    }
+}
