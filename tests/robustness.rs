@@ -1755,3 +1755,60 @@ fn eight_threads_match_sequential_runs_bit_for_bit() {
         assert!(sequential[k].0 != sequential[0].0, "run {k} equals run 0");
     }
 }
+
+/// Masters that accumulate t += h (ecos) reach 9.999999999999897 s instead of
+/// 10 s: the next communication step may be a sliver (1e-13 s), and a break
+/// of the run (the statistics window at 10 s, a road edge) may lie within
+/// round-off of a communication point. Such steps are taken, not refused:
+/// a landing step that short is exact to far below the tolerance.
+#[test]
+fn accumulated_time_and_sliver_steps_are_taken() {
+    for (road_mode, t_start, edge_case) in [
+        (0, 10.0, "external road, stats_t_start = 10"),
+        (1, 10.0, "square wave, stats_t_start = 10"),
+        (0, 0.0, "external road, no window"),
+    ] {
+        let fmu = Fmu::new("sliver");
+        ok(
+            &fmu,
+            fmu.set_real(&[vr("stats_t_start")], &[t_start]),
+            "set stats_t_start",
+        );
+        ok(
+            &fmu,
+            fmu.set_integer(&[vr("road_mode")], &[road_mode]),
+            "set road_mode",
+        );
+        initialize(&fmu);
+        let mut t = 0.0f64;
+        for k in 0..10_000 {
+            // an external road that changes at every point, as a coupled Road gives
+            let z = 0.05 * if (k / 52) % 2 == 0 { 1.0 } else { -1.0 };
+            ok(
+                &fmu,
+                fmu.set_real(&[vr("road_in_fl")], &[z]),
+                "set road_in_fl",
+            );
+            ok(
+                &fmu,
+                fmu.do_step(t, H),
+                &format!("doStep({t:?}, {H}) ({edge_case})"),
+            );
+            t += H;
+        }
+        assert!(t < 10.0 && 10.0 - t < 1e-12, "accumulated time {t:?}");
+        for h in [10.0 - t, 1e-13, 2.4e-13, 1e-15] {
+            ok(
+                &fmu,
+                fmu.do_step(t, h),
+                &format!("doStep({t:?}, {h:e}) ({edge_case})"),
+            );
+            t += h;
+        }
+        let after = run_h(&fmu, t, H, 100);
+        let (s, v) = fmu.get_real(&[vr("time"), vr("z_s"), vr("z_s_max")]);
+        ok(&fmu, s, "fmi2GetReal");
+        assert!((v[0] - after).abs() < 1e-12, "time {} vs {after}", v[0]);
+        assert!(v[1].is_finite() && v[2] > 0.0, "run goes on: {v:?}");
+    }
+}

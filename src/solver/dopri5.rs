@@ -227,7 +227,9 @@ impl<const N: usize> Dopri5<N> {
             if lands {
                 h = span;
             }
-            if h < h_min {
+            // a landing sliver (a break within round-off of the current time,
+            // as masters that accumulate t += h produce) is exact: take it
+            if h < h_min && !lands {
                 return Err(SolverError::StepSizeUnderflow { t: self.t, h });
             }
             let err = self.attempt(sys, h);

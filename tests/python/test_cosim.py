@@ -46,10 +46,6 @@ import common as C  # noqa: E402
 
 MASTERS = ("fmpy_loop", "libcosim_run", "ecos_run")
 ROUND_OFF = 1e-9
-# a FullCar bug: a communication point within round-off of stats_t_start
-# (ecos's drifting grid reaches 9.999999999999897 s) makes the solver try a
-# 1e-13 s step and discard it; ecos then goes on with a dead instance
-FULLCAR_WINDOW_BUG = "step size underflow"
 
 
 @pytest.fixture(scope="module")
@@ -76,9 +72,6 @@ def run_example(out_dir, script, *args, name):
     p, csv, png = _RUNS[key]
     if p.returncode != 0:
         msg = f"{script} failed (exit {p.returncode}):\n{p.stdout[-2000:]}\n{p.stderr[-3000:]}"
-        if script == "ecos_run" and FULLCAR_WINDOW_BUG in p.stderr:
-            pytest.xfail("FullCar discards ecos's step at the drifted point 9.999999999999897 s "
-                         "(statistics window start 10 s, step size underflow): " + msg[-600:])
         pytest.fail(msg, pytrace=False)
     assert csv.is_file() and png.is_file() and png.stat().st_size > 10_000, \
         f"{script} did not write {csv.name} and {png.name}"
