@@ -1,6 +1,6 @@
-//! The glue on its own, with a model that is not a car: a damped oscillator
-//! x'' = -w^2 x - 2 zeta w x' + u, integrated exactly between communication
-//! points for a constant input (so every expected value is a closed form).
+//! The glue on its own, with a model that is not a car: an oscillator
+//! x'' = -w^2 x + u, integrated exactly between communication points for a
+//! constant input (so every expected value is a closed form).
 //! Checks the parts of [`Instance`] that do not depend on the model: the
 //! state machine, all-or-nothing and range-checked sets, input ramps and
 //! their derivatives, output derivatives, the communication-point rules,
