@@ -11,13 +11,13 @@ use crate::model::ParamError;
 /// Square-wave road parameters: z_road,j(t) = h sq(2 pi f t + psi_j).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SquareWave {
-    /// amplitude h [m]
+    /// amplitude h \[m\]
     pub h: f64,
-    /// frequency f [Hz]
+    /// frequency f \[Hz\]
     pub f: f64,
-    /// phase of the right wheels alpha [deg]
+    /// phase of the right wheels alpha \[deg\]
     pub alpha_deg: f64,
-    /// phase of the rear wheels beta [deg]
+    /// phase of the rear wheels beta \[deg\]
     pub beta_deg: f64,
 }
 

@@ -1,6 +1,6 @@
 //! The one table of FullCar's variables. Its order gives each variable its
 //! value reference (the index); it generates modelDescription.xml
-//! ([`model_description`]) and drives fmi2Get*/fmi2Set* in the FMI layer.
+//! ([`model_description()`]) and drives fmi2Get*/fmi2Set* in the FMI layer.
 //! Parameter start values are read from [`Config::default`], so no value
 //! reference and no default is written twice.
 

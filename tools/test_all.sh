@@ -11,6 +11,8 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo clippy --all-targets --features panic-probe --quiet -- -D warnings
+echo "== cargo doc (no broken intra-doc links)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 echo "== cargo test (release: the solver tests integrate many seconds)"
 cargo test --workspace --release --no-fail-fast
 echo "== memory figures"
