@@ -905,10 +905,14 @@ impl Sim {
     ) -> Option<(f64, [bool; 4])> {
         let (r0, h) = ode.last_step();
         let mut roots = [f64::INFINITY; 4];
+        let mut poly = None;
         for j in 0..4 {
             if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let g = |r: f64| du_dense(&self.car, ode, j, r);
-                let root = find_root(&g, r0, r0 + h, !self.du_sign[j]);
+                let p: &DuPoly = poly.get_or_insert_with(|| DuPoly::new(ode));
+                // in the step's normalised time s, to round-off in t
+                let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
+                let s = newton_root(|s| p.du(&self.car, j, s), !self.du_sign[j], s_tol);
+                let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
                 let sliver = 1e-9 * h + 4e-12 * (1.0 + r0.abs());
@@ -1007,15 +1011,97 @@ fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     }
 }
 
-/// u-dot_j at time t of the last step's dense output, from the six
-/// components it needs (the root function of the reversal events).
-#[inline]
-fn du_dense(car: &Car, ode: &Dopri5<NY>, j: usize, t: f64) -> f64 {
-    let mut x = [0.0; NX];
-    for i in [PHI, THETA, Z_S + VEL, PHI + VEL, THETA + VEL, Z_U + j + VEL] {
-        x[i] = ode.dense_component(i, t);
+/// State components that u-dot_j needs (SPEC 1.1): the body angles (for
+/// their cosines), the body velocities and the wheel velocities.
+const DU_INDEX: [usize; 9] = [
+    PHI,
+    THETA,
+    Z_S + VEL,
+    PHI + VEL,
+    THETA + VEL,
+    Z_U + VEL,
+    Z_U + 1 + VEL,
+    Z_U + 2 + VEL,
+    Z_U + 3 + VEL,
+];
+
+/// The dense output of the last step, restricted to [`DU_INDEX`], as
+/// polynomials in the step's normalised time s: the root function of the
+/// reversal events, u-dot_j(s), and its slope cost a few multiply-adds each.
+struct DuPoly {
+    p: [[f64; 5]; 9],
+}
+
+impl DuPoly {
+    fn new(ode: &Dopri5<NY>) -> DuPoly {
+        DuPoly {
+            p: DU_INDEX.map(|i| ode.dense_poly(i)),
+        }
     }
-    car.deflection_rate(&x, j)
+
+    /// u-dot_j at s and its slope d/ds. The slope holds the cosines of the
+    /// angles fixed (their rate is second order in the small angles): it
+    /// only steers the Newton iteration, the value is exact.
+    #[inline]
+    fn du(&self, car: &Car, j: usize, s: f64) -> (f64, f64) {
+        let mut x = [0.0; NX];
+        let mut dx = [0.0; NX];
+        for (k, &i) in DU_INDEX.iter().enumerate() {
+            let c = &self.p[k];
+            x[i] = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
+            dx[i] = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
+        }
+        dx[PHI] = x[PHI];
+        dx[THETA] = x[THETA];
+        (car.deflection_rate(&x, j), car.deflection_rate(&dx, j))
+    }
+}
+
+/// Root in [0, 1] of g (value and slope) where g changes sign, `rising` if
+/// g goes from negative to positive: Newton's method kept inside a shrinking
+/// bracket (regula falsi where a Newton step would leave it), until the
+/// correction is below `s_tol`. Returns 0 or 1 if g has no sign change.
+fn newton_root(g: impl Fn(f64) -> (f64, f64), rising: bool, s_tol: f64) -> f64 {
+    let sgn = if rising { 1.0 } else { -1.0 };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let (mut g_lo, mut g_hi) = (sgn * g(lo).0, sgn * g(hi).0);
+    if g_lo >= 0.0 {
+        return lo;
+    }
+    if g_hi <= 0.0 {
+        return hi;
+    }
+    let mut s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+    for _ in 0..100 {
+        let (v, d) = g(s);
+        let (v, d) = (sgn * v, sgn * d);
+        if v == 0.0 {
+            return s;
+        }
+        if v < 0.0 {
+            lo = s;
+            g_lo = v;
+        } else {
+            hi = s;
+            g_hi = v;
+        }
+        let newton = s - v / d;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            let falsi = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+            if falsi > lo && falsi < hi {
+                falsi
+            } else {
+                0.5 * (lo + hi)
+            }
+        };
+        if (next - s).abs() <= s_tol || hi - lo <= s_tol {
+            return next;
+        }
+        s = next;
+    }
+    s
 }
 
 /// Maxima over [a, b] inside the last step of `ode` (in its own independent

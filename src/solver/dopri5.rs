@@ -363,6 +363,22 @@ impl<const N: usize> Dopri5<N> {
         c[0][i] + th * (c[1][i] + th1 * (c[2][i] + th * (c[3][i] + th1 * c[4][i])))
     }
 
+    /// Component `i` of the last step's dense output as a polynomial in the
+    /// normalised time s = (t - t_old) / h_old: the coefficients of s^0..s^4
+    /// (Hairer's CONTD5 form c0 + s (c1 + (1-s) (c2 + s (c3 + (1-s) c4)))
+    /// multiplied out once, for callers that evaluate it many times).
+    #[inline]
+    pub fn dense_poly(&self, i: usize) -> [f64; 5] {
+        let c = &self.cont;
+        [
+            c[0][i],
+            c[1][i] + c[2][i],
+            c[3][i] + c[4][i] - c[2][i],
+            -(c[3][i] + 2.0 * c[4][i]),
+            c[4][i],
+        ]
+    }
+
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
         std::array::from_fn(|i| self.dense_component(i, t))
