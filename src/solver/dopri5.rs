@@ -59,6 +59,49 @@ const EXPO1: f64 = 0.2 - BETA * 0.75;
 /// Smallest step relative to |t| before the solver gives up.
 const H_MIN_REL: f64 = 1e-12;
 
+/// x^p for finite x >= 0 and 0 < p <= 1, to about 1e-6 relative: the
+/// step-size controller's factors need no more, and the library `powf` cost
+/// as much as a tenth of a whole run. 2^(p log2 x), with log2 of the
+/// mantissa m from the atanh series of (m - 1) / (m + 1) and 2^f from the
+/// Taylor series of e^(f ln 2).
+#[inline]
+fn pow_approx(x: f64, p: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    // subnormals and 0 < x < 1e-300 behave as 1e-300 (the factors are clamped anyway)
+    let x = x.max(1e-300);
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    // m in [1, 2): t in [0, 1/3], log2 m = (2 / ln 2) atanh t
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let atanh =
+        t * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0 + t2 / 11.0)))));
+    let y = p * (e as f64 + 2.0 * std::f64::consts::LOG2_E * atanh);
+    let n = y.floor();
+    let f = (y - n) * std::f64::consts::LN_2;
+    // e^f for f in [0, ln 2)
+    const INV_FACT: [f64; 10] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362880.0,
+    ];
+    let mut ef = INV_FACT[9];
+    for c in INV_FACT[..9].iter().rev() {
+        ef = ef * f + c;
+    }
+    f64::from_bits(((n as i64 + 1023) as u64) << 52) * ef
+}
+
 /// Adaptive DOPRI5 state for an `N`-dimensional system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dopri5<const N: usize> {
@@ -97,7 +140,7 @@ impl<const N: usize> Dopri5<N> {
             f: [0.0; N],
             fsal: false,
             h: 0.0,
-            facold_beta: 1e-4f64.powf(BETA),
+            facold_beta: pow_approx(1e-4, BETA),
             rtol,
             atol,
             err_weight,
@@ -233,9 +276,9 @@ impl<const N: usize> Dopri5<N> {
             let err = self.attempt(sys, h);
             if err <= 1.0 {
                 // PI control: the previous accepted error damps the change
-                let fac11 = err.powf(EXPO1);
+                let fac11 = pow_approx(err, EXPO1);
                 let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                self.facold_beta = err.max(1e-4).powf(BETA);
+                self.facold_beta = pow_approx(err.max(1e-4), BETA);
                 let h_next = h / fac;
                 self.store_dense(h);
                 self.t = if lands { t_limit } else { self.t + h };
@@ -268,7 +311,7 @@ impl<const N: usize> Dopri5<N> {
                 return Ok((h, true));
             }
             self.counters.rejected += 1;
-            let fac11 = err.powf(EXPO1);
+            let fac11 = pow_approx(err, EXPO1);
             self.h = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
         }
     }
@@ -466,5 +509,26 @@ impl<const N: usize> Dopri5<N> {
             y_new: [0.0; N],
             counters,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pow_approx;
+
+    /// The controller's power agrees with the library's to 1e-6 relative
+    /// over the range of scaled errors it sees.
+    #[test]
+    fn pow_approx_is_close() {
+        let mut worst: f64 = 0.0;
+        for k in -3000..=3000 {
+            let x = 10f64.powf(k as f64 / 100.0);
+            for p in [0.04, 0.17, 0.2, 1.0] {
+                let rel = (pow_approx(x, p) / x.powf(p) - 1.0).abs();
+                worst = worst.max(rel);
+            }
+        }
+        assert!(worst < 1e-6, "worst relative error {worst:e}");
+        assert_eq!(pow_approx(0.0, 0.17), 0.0);
     }
 }
