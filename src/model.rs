@@ -307,6 +307,17 @@ impl Car {
         }
     }
 
+    /// The weights of the body rates in u-dot_j at the angles `phi`, `theta`
+    /// (SPEC 1.1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j' with
+    /// w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the
+    /// velocities, so a caller can combine polynomials of them into one.
+    #[inline]
+    pub fn deflection_rate_weights(&self, phi: f64, theta: f64) -> [[f64; 2]; 4] {
+        let c_th = sin_cos(theta).1;
+        let c_ph = sin_cos(phi).1;
+        std::array::from_fn(|j| [self.lambda[j] * c_th, self.rho_half_s[j] * c_ph])
+    }
+
     /// u-dot_j of one corner (SPEC 1.1).
     #[inline]
     pub fn deflection_rate(&self, x: &[f64; NX], j: usize) -> f64 {

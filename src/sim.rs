@@ -178,6 +178,33 @@ impl From<SolverError> for SimError {
     }
 }
 
+/// How far, in steps, the dense output of the last step is extrapolated to
+/// predict a damper reversal.
+const MAX_EXTRAPOLATION: f64 = 3.0;
+
+/// Error constants of a DOPRI5 step next to a damper reversal, where the
+/// acceleration has a term c |t - t*|^(1/2): the 5th-order weights
+/// integrate (t* - t)^(1/2) over a step of size H that ends on t* with error
+/// KINK_END c H^1.5 (2/3 - sum b_i (1 - c_i)^(1/2)), where the embedded
+/// estimate sees only 0.0027 c H^1.5, six times less; and t^(1/2) over a
+/// step that starts on t* with error KINK_START c H^1.5 (2/3 - sum b_i
+/// c_i^(1/2)), where the estimate sees 0.0003 c H^1.5, 37 times less. So
+/// the steps on both sides of a reversal are sized by these, not by the
+/// estimate.
+const KINK_END: f64 = 0.015_966_821_928_333;
+const KINK_START: f64 = 0.011_287_238_931_706;
+
+/// The step of size H ending on (or starting at) a reversal of strength
+/// `c` whose error `kappa` c H^1.5 in the wheel velocity `v` fits the
+/// tolerance with the controller's safety factor.
+fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
+    if c > 0.0 {
+        (0.9 * tol * (1.0 + v.abs()) / (kappa * c)).powf(2.0 / 3.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Steps one `advance` may take before it gives up: a base, plus what the
 /// tightest sane tolerance needs per simulated second (about 4000 here),
 /// many times over, capped so that no single call blocks a master for long.
@@ -680,6 +707,27 @@ impl Sim {
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
         let probe = self.cfg.damper_events;
+        // a reversal the step would cross: end the step on it instead
+        let mut limit = limit;
+        let mut landing = false;
+        if self.cfg.damper_events && !self.cfg.sqrt_substitution {
+            let (aim, now) = self.predict_reversal(h_proposal, limit);
+            for (skip, on) in self.du_skip.iter_mut().zip(now) {
+                *skip |= on;
+            }
+            if let Some((t_aim, on_kink)) = aim {
+                // within a sliver of the point the step would end on anyway:
+                // end there, the next step finds the reversal under its feet
+                let stop = limit.min(t_end);
+                let sliver = 1e-9 * h_proposal + 4e-12 * (1.0 + stop.abs());
+                if t_aim < stop - sliver {
+                    limit = t_aim;
+                    landing = on_kink;
+                } else {
+                    limit = stop;
+                }
+            }
+        }
         let (mut h_taken, provisional) = self.solver_step_probed(limit, probe)?;
         let mut du = [0.0; 4];
         let mut reversal = None;
@@ -700,6 +748,13 @@ impl Sim {
             self.edge_pending = false;
         }
         let mut fresh = [false; 4];
+        if landing && reversal.is_none() && self.ode.t == limit {
+            let (on, h_next) = self.on_reversal(self.ode.h.max(h_proposal));
+            if on.iter().any(|&f| f) {
+                fresh = on;
+                self.ode.h = h_next;
+            }
+        }
         if self.cfg.damper_events {
             if let Some((t_root, corners)) = reversal {
                 let (_, h_tentative) = self.ode.last_step();
@@ -727,7 +782,7 @@ impl Sim {
                 self.solver_step(t_root)?;
                 if self.ode.t == t_root {
                     fresh = corners;
-                    self.ode.h = self.ode.h.max(h_proposal);
+                    self.ode.h = self.first_step_after(corners, self.ode.h.max(h_proposal));
                 }
                 self.car.deflection_rates(&self.ode.y[..NX], &mut du);
             }
@@ -736,6 +791,138 @@ impl Sim {
         // an accepted DOPRI5 step is finite (a non-finite trial counts as
         // rejected); its statistics are taken by `advance` up to the point it commits
         Ok(())
+    }
+
+    /// Damper reversals ahead, so that a step ends on one instead of
+    /// crossing it (a step across a kink is thrown away and redone). From
+    /// the current state, the Newton distance -u-dot_j / u-ddot_j when it is
+    /// short; otherwise the root of the last step's dense output extrapolated
+    /// over the next `h` (not past `limit`). Returns the time to aim the
+    /// step at, with `true` if that is the reversal itself (an earlier point
+    /// when the kink is farther than the last step before it may be, see
+    /// [`kink_step`]), and the corners already on a reversal (within
+    /// round-off). Nothing when the right-hand side changed since that step
+    /// (edge, new inputs, restart).
+    fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
+        let mut now = [false; 4];
+        let (t_old, h_old) = self.ode.last_step();
+        let t = self.ode.t;
+        let reach = h.min(limit - t);
+        if self.ode.derivative().is_none()
+            || h_old <= 0.0
+            || reach <= 0.0
+            || ((t - t_old) / h_old - 1.0).abs() > 1e-9
+        {
+            return (None, now);
+        }
+        // u-dot_j of the dense output as one quartic in s per corner, with
+        // the cosines of the current angles (they hardly change over a step)
+        let x = &self.ode.y;
+        let w = self.car.deflection_rate_weights(x[PHI], x[THETA]);
+        let (pz, pth, pph) = (
+            self.ode.dense_poly(Z_S + VEL),
+            self.ode.dense_poly(THETA + VEL),
+            self.ode.dense_poly(PHI + VEL),
+        );
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        // closer than a sliver of the next step: on it already
+        let sliver = 1e-9 * h + 4e-12 * (1.0 + t.abs());
+        // an extrapolation much beyond the step says little
+        let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
+        let mut best: Option<(f64, bool)> = None;
+        for j in 0..4 {
+            if self.du_skip[j] {
+                continue;
+            }
+            let pu = self.ode.dense_poly(Z_U + j + VEL);
+            let c: [f64; 5] =
+                std::array::from_fn(|k| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[k]);
+            let g = |s: f64| {
+                let v = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
+                let d = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
+                (v, d)
+            };
+            let (du, slope) = g(1.0);
+            // the Newton distance in t
+            let dt = -du / slope * h_old;
+            if (0.0..=sliver).contains(&dt) {
+                now[j] = true;
+                continue;
+            }
+            let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
+                t + dt
+            } else {
+                if (g(s_end).0 >= 0.0) == self.du_sign[j] {
+                    continue;
+                }
+                let s_tol = 4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old;
+                t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
+            };
+            let strength = self.car.reversal_strength(j, slope / h_old);
+            let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
+            let aim = if t_root - t > 1.5 * h_last {
+                (t_root - h_last, false)
+            } else {
+                (t_root, true)
+            };
+            if aim.0 > t && best.is_none_or(|b| aim.0 < b.0) {
+                best = Some(aim);
+            }
+        }
+        (best, now)
+    }
+
+    /// The corners (of those not on a reversal already) whose reversal lies
+    /// ahead of the current point by no more than a negligible distance
+    /// (the Newton distance dt = -u-dot / u-ddot from the state; or behind
+    /// it by round-off), and the size of the step to take from there: at
+    /// most `h`, and no more than the first step after a kink may be (see
+    /// [`kink_step`]). That step starts on the wrong side of the kink,
+    /// where its first stage sees the square-root term c sqrt(dt) (c: the
+    /// term's strength) instead of 0, weighted by b1 h; that is kept below
+    /// 0.1 tol.
+    fn on_reversal(&self, h: f64) -> ([bool; 4], f64) {
+        let mut on = [false; 4];
+        let Some(f) = self.ode.derivative() else {
+            return (on, h);
+        };
+        let x = &self.ode.y[..NX];
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(x, &mut du);
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        // a root just behind, within round-off of the step's end, was
+        // passed over as sitting there (see `reversal_in`)
+        let (_, h_last) = self.ode.last_step();
+        let behind = 1e-9 * h_last.max(h) + 4e-12 * (1.0 + self.ode.t.abs());
+        let mut h_next = h;
+        for j in 0..4 {
+            let dt = -du[j] / ddu[j];
+            let c = self.car.reversal_strength(j, ddu[j]);
+            let h_j = h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]));
+            let miss = (0.1 * tol / (35.0 / 384.0 * c * h_j)).powi(2);
+            if !self.du_skip[j] && dt >= -behind && dt <= miss {
+                on[j] = true;
+                h_next = h_next.min(h_j);
+            }
+        }
+        (on, h_next)
+    }
+
+    /// The first step from a reversal of `corners` at the current point: at
+    /// most `h`, and no more than [`kink_step`] with the error constant of a
+    /// step that starts on a kink.
+    fn first_step_after(&self, corners: [bool; 4], h: f64) -> f64 {
+        let Some(f) = self.ode.derivative() else {
+            return h;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        (0..4).filter(|&j| corners[j]).fold(h, |h, j| {
+            let c = self.car.reversal_strength(j, ddu[j]);
+            h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]))
+        })
     }
 
     /// Integrates across a damper reversal at about `t_root` without losing
@@ -911,7 +1098,7 @@ impl Sim {
                 let p: &DuPoly = poly.get_or_insert_with(|| DuPoly::new(ode));
                 // in the step's normalised time s, to round-off in t
                 let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
-                let s = newton_root(|s| p.du(&self.car, j, s), !self.du_sign[j], s_tol);
+                let s = newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol);
                 let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
@@ -1057,13 +1244,13 @@ impl DuPoly {
     }
 }
 
-/// Root in [0, 1] of g (value and slope) where g changes sign, `rising` if
+/// Root in [a, b] of g (value and slope) where g changes sign, `rising` if
 /// g goes from negative to positive: Newton's method kept inside a shrinking
 /// bracket (regula falsi where a Newton step would leave it), until the
-/// correction is below `s_tol`. Returns 0 or 1 if g has no sign change.
-fn newton_root(g: impl Fn(f64) -> (f64, f64), rising: bool, s_tol: f64) -> f64 {
+/// correction is below `s_tol`. Returns a or b if g has no sign change.
+fn newton_root(g: impl Fn(f64) -> (f64, f64), a: f64, b: f64, rising: bool, s_tol: f64) -> f64 {
     let sgn = if rising { 1.0 } else { -1.0 };
-    let (mut lo, mut hi) = (0.0, 1.0);
+    let (mut lo, mut hi) = (a, b);
     let (mut g_lo, mut g_hi) = (sgn * g(lo).0, sgn * g(hi).0);
     if g_lo >= 0.0 {
         return lo;

@@ -27,23 +27,7 @@ def test_tolerance_sweep_square_wave(fmu_unzipped, model_description, reference_
         assert_positions_close(res, ref, 10 * tol, f"{case}, tol {tol:g}")
 
 
-STATS_CASES = [
-    pytest.param(
-        c,
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="issue 3 open: theta_max = 3.1e-4 rad agrees to 1.6e-6 relative (4.9e-10 "
-            "abs) at tol 1e-8; a relative 1e-6 on so small a maximum asks more than the "
-            "absolute tolerance gives",
-        ),
-    )
-    if c == "sigma0_a180_b180"
-    else c
-    for c in sorted(CASES)
-]
-
-
-@pytest.mark.parametrize("case", STATS_CASES)
+@pytest.mark.parametrize("case", sorted(CASES))
 def test_statistics_at_1e8_agree_to_1e6_relative(fmu_unzipped, model_description,
                                                   reference_run, case):
     params = CASES[case]
