@@ -205,6 +205,93 @@ fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
     }
 }
 
+/// The steps after a damper reversal at t*, where the acceleration has a
+/// term C (t - t*)^(1/2): a step of size h that starts at distance d = t -
+/// t* errs by C h^1.5 T(d/h), T the quadrature error of the DOPRI5 weights
+/// on (rho + s)^(1/2), s in [0, 1]. T(0) = KINK_START, and T falls as
+/// rho^-4.5, so the steps may grow back fast; the embedded estimate, which
+/// scales like the kink's error, not like h^5, would let them grow only
+/// slowly. `c` is C over the error allowed (0: no reversal to mind),
+/// `h_ref` the step in use before the reversal, to grow back to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KinkGrowth {
+    t_star: f64,
+    c: f64,
+    h_ref: f64,
+}
+
+/// The share of the tolerance that the kink's error may take in the steps
+/// that grow back after it (the rest is their smooth error's).
+const KINK_GROWTH_SHARE: f64 = 0.3;
+
+/// rho^-1.5 T(rho) at rho = 2^(k/2), k = -12..=8 (see [`KinkGrowth`]).
+const KINK_GROWTH_V: [f64; 21] = [
+    2.013_639_400_7,
+    0.972_590_234_03,
+    0.450_488_958_69,
+    0.198_437_294_04,
+    0.082_329_166_195,
+    0.031_823_729_488,
+    0.011_326_726_565,
+    3.667_784_474e-3,
+    1.068_556_492e-3,
+    2.775_907_570e-4,
+    6.397_478_997e-5,
+    1.308_198_528e-5,
+    2.388_313_078e-6,
+    3.939_781_458e-7,
+    5.969_323_622e-8,
+    8.461_738_777e-9,
+    1.142_614_725e-9,
+    1.492_868_830e-10,
+    1.910_286_354e-11,
+    2.414_582_928e-12,
+    3.031_186_413e-13,
+];
+
+impl KinkGrowth {
+    const NONE: KinkGrowth = KinkGrowth {
+        t_star: 0.0,
+        c: 0.0,
+        h_ref: 0.0,
+    };
+
+    /// The largest step from `t` (on the grid of [`KINK_GROWTH_V`]) whose
+    /// error from the kink, c d^1.5 V(d/h), fits: d / rho for the smallest
+    /// tabulated rho with V(rho) <= 1 / (c d^1.5).
+    fn step(&self, t: f64) -> f64 {
+        let d = t - self.t_star;
+        if d <= 0.0 {
+            return 0.0;
+        }
+        let bound = KINK_GROWTH_SHARE / (self.c * d * d.sqrt());
+        let k = KINK_GROWTH_V
+            .iter()
+            .position(|&v| v <= bound)
+            .unwrap_or(KINK_GROWTH_V.len() - 1);
+        d / 2f64.powf((k as f64 - 12.0) / 2.0)
+    }
+}
+
+/// [`kink_step`] for a step that starts `miss` before the kink: the h with
+/// c (KINK_START h^1.5 + b1 miss^(1/2) h) = the error allowed (Newton's
+/// method from the h for miss = 0, from above: the left side is convex).
+fn kink_step_missed(c: f64, tol: f64, v: f64, miss: f64) -> f64 {
+    let h0 = kink_step(KINK_START, c, tol, v);
+    if miss <= 0.0 || !h0.is_finite() {
+        return h0;
+    }
+    let allowed = 0.9 * tol * (1.0 + v.abs()) / c;
+    let b = 35.0 / 384.0 * miss.sqrt();
+    let mut h = h0;
+    for _ in 0..4 {
+        let g = KINK_START * h * h.sqrt() + b * h - allowed;
+        let dg = 1.5 * KINK_START * h.sqrt() + b;
+        h -= g / dg;
+    }
+    h.max(0.5 * h0)
+}
+
 /// Steps one `advance` may take before it gives up: a base, plus what the
 /// tightest sane tolerance needs per simulated second (about 4000 here),
 /// many times over, capped so that no single call blocks a master for long.
@@ -271,6 +358,8 @@ pub struct Sim {
     /// first r-steps accepted before and after the last reversal (0: none yet)
     h_pre: f64,
     h_post: f64,
+    /// the last damper reversal stepped from, for the steps after it
+    kink: KinkGrowth,
     /// the current time and state, which the solver may have passed
     t_now: f64,
     x_now: [f64; NY],
@@ -299,6 +388,7 @@ impl Sim {
             edge_pending: false,
             h_pre: 0.0,
             h_post: 0.0,
+            kink: KinkGrowth::NONE,
             t_now: 0.0,
             x_now: [0.0; NY],
             road_seg: [0.0; 4],
@@ -333,6 +423,7 @@ impl Sim {
         self.edge_pending = false;
         self.h_pre = 0.0;
         self.h_post = 0.0;
+        self.kink = KinkGrowth::NONE;
         self.t_now = t0;
         self.x_now = y;
         self.tracked_to = t0;
@@ -370,6 +461,9 @@ impl Sim {
         w.bool(self.edge_pending);
         w.f64(self.h_pre);
         w.f64(self.h_post);
+        w.f64(self.kink.t_star);
+        w.f64(self.kink.c);
+        w.f64(self.kink.h_ref);
         w.f64(self.t_now);
         w.f64s(&self.x_now);
         w.f64s(&self.road_seg);
@@ -409,6 +503,11 @@ impl Sim {
         sim.edge_pending = r.bool()?;
         sim.h_pre = r.f64()?;
         sim.h_post = r.f64()?;
+        sim.kink = KinkGrowth {
+            t_star: r.f64()?,
+            c: r.f64()?,
+            h_ref: r.f64()?,
+        };
         sim.t_now = r.f64()?;
         sim.x_now = r.f64s()?;
         sim.road_seg = r.f64s()?;
@@ -421,12 +520,15 @@ impl Sim {
             sim.h_after_edge,
             sim.h_pre,
             sim.h_post,
+            sim.kink.c,
+            sim.kink.h_ref,
             sim.t_now,
             sim.tracked_to,
+            sim.kink.t_star,
         ];
         if sim.edges.is_some() != (square && sim.started)
             || !finite(&scalars)
-            || scalars[..3].iter().any(|&h| h < 0.0)
+            || scalars[..5].iter().any(|&h| h < 0.0)
             || !finite(&sim.x_now)
             || !finite(&sim.stats.max)
             || sim.stats.max.iter().any(|&m| m < 0.0)
@@ -682,6 +784,7 @@ impl Sim {
         }
         self.du_sign = self.du_signs();
         self.du_skip = [false; 4];
+        self.kink = KinkGrowth::NONE;
     }
 
     fn cross_break(&mut self, brk: f64) {
@@ -695,6 +798,7 @@ impl Sim {
                 if self.h_after_edge > 0.0 {
                     self.ode.h = self.ode.h.min(self.h_after_edge);
                 }
+                self.kink = KinkGrowth::NONE;
                 self.edge_pending = true;
             }
         }
@@ -704,6 +808,16 @@ impl Sim {
     }
 
     fn dopri_step(&mut self, limit: f64, t_end: f64) -> Result<(), SimError> {
+        // after a reversal, grow the steps as fast as its kink allows
+        if self.kink.c > 0.0 {
+            let h = self.kink.step(self.ode.t);
+            if h >= self.kink.h_ref {
+                self.ode.h = self.ode.h.max(self.kink.h_ref);
+                self.kink = KinkGrowth::NONE;
+            } else {
+                self.ode.h = self.ode.h.max(h);
+            }
+        }
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
         let probe = self.cfg.damper_events;
@@ -749,10 +863,12 @@ impl Sim {
         }
         let mut fresh = [false; 4];
         if landing && reversal.is_none() && self.ode.t == limit {
-            let (on, h_next) = self.on_reversal(self.ode.h.max(h_proposal));
+            let h_ref = self.ode.h.max(h_proposal);
+            let (on, h_next, t_star) = self.on_reversal(h_ref);
             if on.iter().any(|&f| f) {
                 fresh = on;
                 self.ode.h = h_next;
+                self.kink = self.kink_growth(on, h_ref, t_star);
             }
         }
         if self.cfg.damper_events {
@@ -782,7 +898,9 @@ impl Sim {
                 self.solver_step(t_root)?;
                 if self.ode.t == t_root {
                     fresh = corners;
-                    self.ode.h = self.first_step_after(corners, self.ode.h.max(h_proposal));
+                    let h_ref = self.ode.h.max(h_proposal);
+                    self.ode.h = self.first_step_after(corners, h_ref);
+                    self.kink = self.kink_growth(corners, h_ref, self.ode.t);
                 }
                 self.car.deflection_rates(&self.ode.y[..NX], &mut du);
             }
@@ -873,18 +991,19 @@ impl Sim {
     }
 
     /// The corners (of those not on a reversal already) whose reversal lies
-    /// ahead of the current point by no more than a negligible distance
-    /// (the Newton distance dt = -u-dot / u-ddot from the state; or behind
-    /// it by round-off), and the size of the step to take from there: at
-    /// most `h`, and no more than the first step after a kink may be (see
-    /// [`kink_step`]). That step starts on the wrong side of the kink,
-    /// where its first stage sees the square-root term c sqrt(dt) (c: the
-    /// term's strength) instead of 0, weighted by b1 h; that is kept below
-    /// 0.1 tol.
-    fn on_reversal(&self, h: f64) -> ([bool; 4], f64) {
+    /// just ahead of the current point (the Newton distance dt = -u-dot /
+    /// u-ddot from the state, within a hundredth of the step that would
+    /// follow; or behind it by round-off), the size of that step, and the
+    /// time of the kink. The step is at most `h`, and no more than the
+    /// first step after a kink may be (see [`kink_step`]), less the cost
+    /// of starting dt before the kink: its first stage sees the square-root
+    /// term c sqrt(dt) (c: the term's strength) on the wrong side, weighted
+    /// by b1 h, which adds b1 c sqrt(dt) h to the error.
+    fn on_reversal(&self, h: f64) -> ([bool; 4], f64, f64) {
         let mut on = [false; 4];
+        let t = self.ode.t;
         let Some(f) = self.ode.derivative() else {
-            return (on, h);
+            return (on, h, t);
         };
         let x = &self.ode.y[..NX];
         let mut du = [0.0; 4];
@@ -894,19 +1013,36 @@ impl Sim {
         // a root just behind, within round-off of the step's end, was
         // passed over as sitting there (see `reversal_in`)
         let (_, h_last) = self.ode.last_step();
-        let behind = 1e-9 * h_last.max(h) + 4e-12 * (1.0 + self.ode.t.abs());
-        let mut h_next = h;
+        let behind = 1e-9 * h_last.max(h) + 4e-12 * (1.0 + t.abs());
+        let (mut h_next, mut t_star) = (h, t);
         for j in 0..4 {
             let dt = -du[j] / ddu[j];
             let c = self.car.reversal_strength(j, ddu[j]);
             let h_j = h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]));
-            let miss = (0.1 * tol / (35.0 / 384.0 * c * h_j)).powi(2);
-            if !self.du_skip[j] && dt >= -behind && dt <= miss {
+            if !self.du_skip[j] && dt >= -behind && dt <= 0.01 * h_j {
                 on[j] = true;
-                h_next = h_next.min(h_j);
+                let miss = dt.max(0.0);
+                h_next = h_next.min(h_j.min(kink_step_missed(c, tol, x[Z_U + j + VEL], miss)));
+                t_star = t_star.max(t + miss);
             }
         }
-        (on, h_next)
+        (on, h_next, t_star)
+    }
+
+    /// What the steps after a reversal of `corners` at the current point
+    /// need to know to grow back to `h_ref` (see [`KinkGrowth`]).
+    fn kink_growth(&self, corners: [bool; 4], h_ref: f64, t_star: f64) -> KinkGrowth {
+        let Some(f) = self.ode.derivative() else {
+            return KinkGrowth::NONE;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        let c = (0..4).filter(|&j| corners[j]).fold(0.0, |c: f64, j| {
+            let sc = 0.9 * tol * (1.0 + x[Z_U + j + VEL].abs());
+            c.max(self.car.reversal_strength(j, ddu[j]) / sc)
+        });
+        KinkGrowth { t_star, c, h_ref }
     }
 
     /// The first step from a reversal of `corners` at the current point: at
@@ -1415,4 +1551,48 @@ fn find_root(g: &impl Fn(f64) -> f64, a: f64, b: f64, rising: bool) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{KINK_END, KINK_GROWTH_V, KINK_START};
+
+    /// DOPRI5's 5th-order weights and nodes (Hairer, Norsett, Wanner).
+    const B: [f64; 7] = [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+        0.0,
+    ];
+    const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+
+    /// Quadrature error of the weights on (rho + s)^(1/2), s in [0, 1].
+    fn t(rho: f64) -> f64 {
+        let exact = 2.0 / 3.0 * ((1.0 + rho).powf(1.5) - rho.powf(1.5));
+        exact
+            - B.iter()
+                .zip(&C)
+                .map(|(b, c)| b * (rho + c).sqrt())
+                .sum::<f64>()
+    }
+
+    /// The error constants of the steps next to a kink are those of the tableau.
+    #[test]
+    fn kink_constants_follow_from_the_tableau() {
+        let end = 2.0 / 3.0
+            - B.iter()
+                .zip(&C)
+                .map(|(b, c)| b * (1.0 - c).sqrt())
+                .sum::<f64>();
+        assert!((end / KINK_END - 1.0).abs() < 1e-12, "{end}");
+        assert!((t(0.0) / KINK_START - 1.0).abs() < 1e-12, "{}", t(0.0));
+        for (k, &v) in KINK_GROWTH_V.iter().enumerate() {
+            let rho = 2f64.powf((k as f64 - 12.0) / 2.0);
+            let want = t(rho) / rho.powf(1.5);
+            assert!((v / want - 1.0).abs() < 1e-8, "k {k}: {v} vs {want}");
+        }
+    }
 }
