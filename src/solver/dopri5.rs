@@ -80,7 +80,9 @@ fn pow_approx(x: f64, p: f64) -> f64 {
     let atanh =
         t * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0 + t2 / 11.0)))));
     let y = p * (e as f64 + 2.0 * std::f64::consts::LOG2_E * atanh);
-    let n = y.floor();
+    // floor without a library call (|y| < 1100 here)
+    let n = y as i64 as f64;
+    let n = if n > y { n - 1.0 } else { n };
     let f = (y - n) * std::f64::consts::LN_2;
     // e^f for f in [0, ln 2)
     const INV_FACT: [f64; 10] = [
@@ -388,6 +390,12 @@ impl<const N: usize> Dopri5<N> {
         self.h_old = h;
     }
 
+    /// The state at the start of the last accepted step (its dense output at s = 0).
+    #[inline]
+    pub fn step_start_state(&self) -> &[f64; N] {
+        &self.cont[0]
+    }
+
     /// Start time and size of the last accepted step.
     pub fn last_step(&self) -> (f64, f64) {
         (self.t_old, self.h_old)
@@ -396,14 +404,27 @@ impl<const N: usize> Dopri5<N> {
     /// Component `i` of the dense output at time `t` within the last step.
     #[inline]
     pub fn dense_component(&self, i: usize, t: f64) -> f64 {
-        let th = if self.h_old > 0.0 {
+        self.dense_at_s(i, self.normalised(t))
+    }
+
+    /// The normalised time s = (t - t_old) / h_old of `t` in the last step.
+    #[inline]
+    pub fn normalised(&self, t: f64) -> f64 {
+        if self.h_old > 0.0 {
             (t - self.t_old) / self.h_old
         } else {
             0.0
-        };
-        let th1 = 1.0 - th;
+        }
+    }
+
+    /// Component `i` of the dense output at normalised time `s` (see
+    /// [`Dopri5::normalised`]), for callers that read several components at
+    /// one time.
+    #[inline]
+    pub fn dense_at_s(&self, i: usize, s: f64) -> f64 {
+        let s1 = 1.0 - s;
         let c = &self.cont;
-        c[0][i] + th * (c[1][i] + th1 * (c[2][i] + th * (c[3][i] + th1 * c[4][i])))
+        c[0][i] + s * (c[1][i] + s1 * (c[2][i] + s * (c[3][i] + s1 * c[4][i])))
     }
 
     /// Component `i` of the last step's dense output as a polynomial in the
@@ -424,7 +445,8 @@ impl<const N: usize> Dopri5<N> {
 
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
-        std::array::from_fn(|i| self.dense_component(i, t))
+        let s = self.normalised(t);
+        std::array::from_fn(|i| self.dense_at_s(i, s))
     }
 
     /// Rolls the last accepted step back to its start (to redo it shorter,
