@@ -56,22 +56,29 @@ const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 
+/// log2(1e-4): the floor of the previous error in the PI controller.
+const LOG2_1E_4: f64 = -13.287_712_379_549_449;
+
 /// Smallest step relative to |t| before the solver gives up.
 const H_MIN_REL: f64 = 1e-12;
 
 /// x^p for finite x >= 0 and 0 < p <= 1, to about 1e-6 relative: the
 /// step-size controller's factors need no more, and the library `powf` cost
-/// as much as a tenth of a whole run. 2^(p log2 x), with log2 of the
-/// mantissa m from the atanh series of (m - 1) / (m + 1) and 2^f from the
-/// Taylor series of e^(f ln 2).
+/// as much as a tenth of a whole run.
 #[inline]
 fn pow_approx(x: f64, p: f64) -> f64 {
+    exp2_approx(p * log2_approx(x))
+}
+
+/// log2 x for finite x >= 0 (-inf for 0), to about 1e-6 absolute: the
+/// exponent, plus log2 of the mantissa m from the atanh series of
+/// (m - 1) / (m + 1). Subnormals behave as 1e-300.
+#[inline]
+fn log2_approx(x: f64) -> f64 {
     if x <= 0.0 {
-        return 0.0;
+        return f64::NEG_INFINITY;
     }
-    // subnormals and 0 < x < 1e-300 behave as 1e-300 (the factors are clamped anyway)
-    let x = x.max(1e-300);
-    let bits = x.to_bits();
+    let bits = x.max(1e-300).to_bits();
     let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
     let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
     // m in [1, 2): t in [0, 1/3], log2 m = (2 / ln 2) atanh t
@@ -79,8 +86,17 @@ fn pow_approx(x: f64, p: f64) -> f64 {
     let t2 = t * t;
     let atanh =
         t * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0 + t2 / 11.0)))));
-    let y = p * (e as f64 + 2.0 * std::f64::consts::LOG2_E * atanh);
-    // floor without a library call (|y| < 1100 here)
+    e as f64 + 2.0 * std::f64::consts::LOG2_E * atanh
+}
+
+/// 2^y to about 1e-6 relative (0 below 2^-1000): the integer part into
+/// the exponent, 2^f from the Taylor series of e^(f ln 2).
+#[inline]
+fn exp2_approx(y: f64) -> f64 {
+    if y < -1000.0 {
+        return 0.0;
+    }
+    // floor without a library call (|y| <= 1100 here)
     let n = y as i64 as f64;
     let n = if n > y { n - 1.0 } else { n };
     let f = (y - n) * std::f64::consts::LN_2;
@@ -278,9 +294,11 @@ impl<const N: usize> Dopri5<N> {
             let err = self.attempt(sys, h);
             if err <= 1.0 {
                 // PI control: the previous accepted error damps the change
-                let fac11 = pow_approx(err, EXPO1);
+                // one logarithm for both powers of the error
+                let log_err = log2_approx(err);
+                let fac11 = exp2_approx(EXPO1 * log_err);
                 let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                self.facold_beta = pow_approx(err.max(1e-4), BETA);
+                self.facold_beta = exp2_approx(BETA * log_err.max(LOG2_1E_4));
                 let h_next = h / fac;
                 self.store_dense(h);
                 self.t = if lands { t_limit } else { self.t + h };
@@ -552,5 +570,6 @@ mod tests {
         }
         assert!(worst < 1e-6, "worst relative error {worst:e}");
         assert_eq!(pow_approx(0.0, 0.17), 0.0);
+        assert!((super::LOG2_1E_4 - 1e-4f64.log2()).abs() < 1e-14);
     }
 }
