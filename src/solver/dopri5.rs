@@ -62,7 +62,7 @@ const LOG2_1E_4: f64 = -13.287_712_379_549_449;
 /// Smallest step relative to |t| before the solver gives up.
 const H_MIN_REL: f64 = 1e-12;
 
-/// x^p for finite x >= 0 and 0 < p <= 1, to about 1e-6 relative: the
+/// x^p for finite x > 0 and |p| <= 1, to about 1e-6 relative: the
 /// step-size controller's factors need no more, and the library `powf` cost
 /// as much as a tenth of a whole run.
 #[inline]
@@ -293,13 +293,13 @@ impl<const N: usize> Dopri5<N> {
             }
             let err = self.attempt(sys, h);
             if err <= 1.0 {
-                // PI control: the previous accepted error damps the change
-                // one logarithm for both powers of the error
+                // PI control: the previous accepted error damps the change,
+                // h_next = h SAFE err_old^beta / err^expo1 within the factor
+                // limits (one logarithm for both powers, no division)
                 let log_err = log2_approx(err);
-                let fac11 = exp2_approx(EXPO1 * log_err);
-                let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let grow = SAFE * self.facold_beta * exp2_approx(-EXPO1 * log_err);
+                let h_next = h * grow.clamp(FAC_MIN, FAC_MAX);
                 self.facold_beta = exp2_approx(BETA * log_err.max(LOG2_1E_4));
-                let h_next = h / fac;
                 self.store_dense(h);
                 self.t = if lands { t_limit } else { self.t + h };
                 self.y = self.y_new;
@@ -331,8 +331,7 @@ impl<const N: usize> Dopri5<N> {
                 return Ok((h, true));
             }
             self.counters.rejected += 1;
-            let fac11 = pow_approx(err, EXPO1);
-            self.h = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+            self.h = h * (SAFE * pow_approx(err, -EXPO1)).max(FAC_MIN);
         }
     }
 
@@ -563,7 +562,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in -3000..=3000 {
             let x = 10f64.powf(k as f64 / 100.0);
-            for p in [0.04, 0.17, 0.2, 1.0] {
+            for p in [0.04, 0.17, 0.2, 1.0, -0.17] {
                 let rel = (pow_approx(x, p) / x.powf(p) - 1.0).abs();
                 worst = worst.max(rel);
             }
