@@ -718,8 +718,15 @@ impl Sim {
         let budget = max_steps(t_end - self.t_now);
         loop {
             if self.ode.t >= t_end {
-                self.track_to(t_end);
-                self.commit(t_end);
+                // the state at t_end serves the statistics and the outputs
+                let x_end = if self.ode.t == t_end {
+                    self.ode.y
+                } else {
+                    self.ode.dense(t_end)
+                };
+                self.track_to_state(t_end, &x_end);
+                self.t_now = t_end;
+                self.x_now = x_end;
                 return Ok(());
             }
             self.track_to(self.ode.t);
@@ -746,23 +753,36 @@ impl Sim {
 
     /// Statistics over [tracked_to, b] within the last t-step of the solver.
     fn track_to(&mut self, b: f64) {
-        if b > self.tracked_to {
-            let (_, h) = self.ode.last_step();
+        if b > self.tracked_to && self.stats.open && self.ode.last_step().1 > 0.0 {
+            let x_b = if b >= self.ode.t {
+                self.ode.y
+            } else {
+                self.ode.dense(b)
+            };
+            self.track_to_state(b, &x_b);
+        }
+        self.tracked_to = self.tracked_to.max(b);
+    }
+
+    /// [`Sim::track_to`] with the state at b known.
+    fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
+        let a = self.tracked_to;
+        if b > a {
+            let (t_old, h) = self.ode.last_step();
             if self.stats.open && h > 0.0 {
-                track_max_between(&mut self.stats.max, &self.ode, self.tracked_to, b);
+                // the state at a: the current point's, the step's start, or
+                // the dense output's
+                let x_a = if a == self.t_now {
+                    self.x_now
+                } else if a == t_old {
+                    *self.ode.step_start_state()
+                } else {
+                    self.ode.dense(a)
+                };
+                track_max_between(&mut self.stats.max, &self.ode, a, &x_a, b, x_b);
             }
             self.tracked_to = b;
         }
-    }
-
-    /// Makes `t` (within the last solver step) the current time.
-    fn commit(&mut self, t: f64) {
-        self.t_now = t;
-        self.x_now = if self.ode.t == t {
-            self.ode.y
-        } else {
-            self.ode.dense(t)
-        };
     }
 
     /// Road heights the solver is using now.
@@ -1336,7 +1356,7 @@ impl Sim {
 fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {
-        track_max_between(max, ode, t0, ode.t);
+        track_max_between(max, ode, t0, ode.step_start_state(), ode.t, &ode.y);
     }
 }
 
@@ -1434,21 +1454,20 @@ fn newton_root(g: impl Fn(f64) -> (f64, f64), a: f64, b: f64, rising: bool, s_to
 }
 
 /// Maxima over [a, b] inside the last step of `ode` (in its own independent
-/// variable, t or r): the value at b and
-/// any extremum inside where the dense velocity changes sign.
-fn track_max_between(max: &mut [f64; N_MAX], ode: &Dopri5<NY>, a: f64, b: f64) {
-    // at the end of the step the solution itself, not its interpolant
-    let at = |i: usize, t: f64| {
-        if t >= ode.t {
-            ode.y[i]
-        } else {
-            ode.dense_component(i, t)
-        }
-    };
+/// variable, t or r), from the states `x_a`, `x_b` there: the value at b and
+/// any extremum inside where the velocity changes sign (found on the dense
+/// output).
+fn track_max_between(
+    max: &mut [f64; N_MAX],
+    ode: &Dopri5<NY>,
+    a: f64,
+    x_a: &[f64; NY],
+    b: f64,
+    x_b: &[f64; NY],
+) {
     for (k, &i) in MAX_INDEX.iter().enumerate() {
-        let mut m = max[k].max(at(i, b).abs());
-        let v0 = ode.dense_component(i + VEL, a);
-        let v1 = at(i + VEL, b);
+        let mut m = max[k].max(x_b[i].abs());
+        let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
         if (v0 > 0.0) != (v1 > 0.0) {
             let g = |t: f64| ode.dense_component(i + VEL, t);
             let root = find_root(&g, a, b, v1 > 0.0);
