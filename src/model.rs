@@ -58,8 +58,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         1.0 / 20922789888000.0,
         -1.0 / 6402373705728000.0,
     ];
-    // the body angles stay below 0.125 rad: six terms leave < 1e-20 there
-    let (ps, pc) = if ax <= 0.125 {
+    // the body angles stay below 0.125 rad: six terms leave < 1e-20 there,
+    // and below 1/32 rad, where they mostly are, four leave < 3e-18
+    let (ps, pc) = if ax <= 0.03125 {
+        (horner::<4>(x2, &S), horner::<4>(x2, &C))
+    } else if ax <= 0.125 {
         (horner::<6>(x2, &S), horner::<6>(x2, &C))
     } else {
         (horner::<9>(x2, &S), horner::<9>(x2, &C))
