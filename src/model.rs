@@ -58,8 +58,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         1.0 / 20922789888000.0,
         -1.0 / 6402373705728000.0,
     ];
-    // the body angles stay below 0.125 rad: six terms leave < 1e-20 there
-    let (ps, pc) = if ax <= 0.125 {
+    // the body angles stay below 0.125 rad: six terms leave < 1e-20 there,
+    // and below 1/32 rad, where they mostly are, four leave < 3e-18
+    let (ps, pc) = if ax <= 0.03125 {
+        (horner::<4>(x2, &S), horner::<4>(x2, &C))
+    } else if ax <= 0.125 {
         (horner::<6>(x2, &S), horner::<6>(x2, &C))
     } else {
         (horner::<9>(x2, &S), horner::<9>(x2, &C))
@@ -305,6 +308,17 @@ impl Car {
                 + self.rho_half_s[j] * c_ph * x[PHI + VEL]
                 - x[Z_U + j + VEL];
         }
+    }
+
+    /// The weights of the body rates in u-dot_j at the angles `phi`, `theta`
+    /// (SPEC 1.1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j' with
+    /// w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the
+    /// velocities, so a caller can combine polynomials of them into one.
+    #[inline]
+    pub fn deflection_rate_weights(&self, phi: f64, theta: f64) -> [[f64; 2]; 4] {
+        let c_th = sin_cos(theta).1;
+        let c_ph = sin_cos(phi).1;
+        std::array::from_fn(|j| [self.lambda[j] * c_th, self.rho_half_s[j] * c_ph])
     }
 
     /// u-dot_j of one corner (SPEC 1.1).

@@ -7,9 +7,13 @@ use crate::model::{Car, CarParams, Forces, ParamError, NX, PHI, THETA, VEL, Z_S,
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{rk4_step, Counters, Dopri5, Rhs, SolverError};
 
-/// Solver state size: the 14 mechanical states and the quadrature of a_z_s^2.
-pub const NY: usize = NX + 1;
+/// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
+/// and one idle component (always 0, out of the error control) that makes
+/// the solver's loops run over pairs: with it they vectorise, 8% fewer
+/// instructions per run.
+pub const NY: usize = NX + 2;
 const Q: usize = NX;
+const PAD: usize = NX + 1;
 
 /// Positions whose maxima are tracked (SPEC 1.6): z_s, phi, theta, z_u_fl..rr.
 pub const N_MAX: usize = 7;
@@ -178,6 +182,120 @@ impl From<SolverError> for SimError {
     }
 }
 
+/// How far, in steps, the dense output of the last step is extrapolated to
+/// predict a damper reversal.
+const MAX_EXTRAPOLATION: f64 = 3.0;
+
+/// Error constants of a DOPRI5 step next to a damper reversal, where the
+/// acceleration has a term c |t - t*|^(1/2): the 5th-order weights
+/// integrate (t* - t)^(1/2) over a step of size H that ends on t* with error
+/// KINK_END c H^1.5 (2/3 - sum b_i (1 - c_i)^(1/2)), where the embedded
+/// estimate sees only 0.0027 c H^1.5, six times less; and t^(1/2) over a
+/// step that starts on t* with error KINK_START c H^1.5 (2/3 - sum b_i
+/// c_i^(1/2)), where the estimate sees 0.0003 c H^1.5, 37 times less. So
+/// the steps on both sides of a reversal are sized by these, not by the
+/// estimate.
+const KINK_END: f64 = 0.015_966_821_928_333;
+const KINK_START: f64 = 0.011_287_238_931_706;
+
+/// The step of size H ending on (or starting at) a reversal of strength
+/// `c` whose error `kappa` c H^1.5 in the wheel velocity `v` fits the
+/// tolerance with the controller's safety factor.
+fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
+    if c > 0.0 {
+        (0.9 * tol * (1.0 + v.abs()) / (kappa * c)).powf(2.0 / 3.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The steps after a damper reversal at t*, where the acceleration has a
+/// term C (t - t*)^(1/2): a step of size h that starts at distance d = t -
+/// t* errs by C h^1.5 T(d/h), T the quadrature error of the DOPRI5 weights
+/// on (rho + s)^(1/2), s in [0, 1]. T(0) = KINK_START, and T falls as
+/// rho^-4.5, so the steps may grow back fast; the embedded estimate, which
+/// scales like the kink's error, not like h^5, would let them grow only
+/// slowly. `c` is C over the error allowed (0: no reversal to mind),
+/// `h_ref` the step in use before the reversal, to grow back to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KinkGrowth {
+    t_star: f64,
+    c: f64,
+    h_ref: f64,
+}
+
+/// The share of the tolerance that the kink's error may take in the steps
+/// that grow back after it (the rest is their smooth error's).
+const KINK_GROWTH_SHARE: f64 = 0.3;
+
+/// rho^-1.5 T(rho) at rho = 2^(k/2), k = -12..=8 (see [`KinkGrowth`]).
+const KINK_GROWTH_V: [f64; 21] = [
+    2.013_639_400_7,
+    0.972_590_234_03,
+    0.450_488_958_69,
+    0.198_437_294_04,
+    0.082_329_166_195,
+    0.031_823_729_488,
+    0.011_326_726_565,
+    3.667_784_474e-3,
+    1.068_556_492e-3,
+    2.775_907_570e-4,
+    6.397_478_997e-5,
+    1.308_198_528e-5,
+    2.388_313_078e-6,
+    3.939_781_458e-7,
+    5.969_323_622e-8,
+    8.461_738_777e-9,
+    1.142_614_725e-9,
+    1.492_868_830e-10,
+    1.910_286_354e-11,
+    2.414_582_928e-12,
+    3.031_186_413e-13,
+];
+
+impl KinkGrowth {
+    const NONE: KinkGrowth = KinkGrowth {
+        t_star: 0.0,
+        c: 0.0,
+        h_ref: 0.0,
+    };
+
+    /// The largest step from `t` (on the grid of [`KINK_GROWTH_V`]) whose
+    /// error from the kink, c d^1.5 V(d/h), fits: d / rho for the smallest
+    /// tabulated rho with V(rho) <= 1 / (c d^1.5).
+    fn step(&self, t: f64) -> f64 {
+        let d = t - self.t_star;
+        if d <= 0.0 {
+            return 0.0;
+        }
+        let bound = KINK_GROWTH_SHARE / (self.c * d * d.sqrt());
+        let k = KINK_GROWTH_V
+            .iter()
+            .position(|&v| v <= bound)
+            .unwrap_or(KINK_GROWTH_V.len() - 1);
+        d / 2f64.powf((k as f64 - 12.0) / 2.0)
+    }
+}
+
+/// [`kink_step`] for a step that starts `miss` before the kink: the h with
+/// c (KINK_START h^1.5 + b1 miss^(1/2) h) = the error allowed (Newton's
+/// method from the h for miss = 0, from above: the left side is convex).
+fn kink_step_missed(c: f64, tol: f64, v: f64, miss: f64) -> f64 {
+    let h0 = kink_step(KINK_START, c, tol, v);
+    if miss <= 0.0 || !h0.is_finite() {
+        return h0;
+    }
+    let allowed = 0.9 * tol * (1.0 + v.abs()) / c;
+    let b = 35.0 / 384.0 * miss.sqrt();
+    let mut h = h0;
+    for _ in 0..4 {
+        let g = KINK_START * h * h.sqrt() + b * h - allowed;
+        let dg = 1.5 * KINK_START * h.sqrt() + b;
+        h -= g / dg;
+    }
+    h.max(0.5 * h0)
+}
+
 /// Steps one `advance` may take before it gives up: a base, plus what the
 /// tightest sane tolerance needs per simulated second (about 4000 here),
 /// many times over, capped so that no single call blocks a master for long.
@@ -207,6 +325,7 @@ impl Rhs<NY> for Plant<'_> {
         self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
+        dy[PAD] = 0.0;
     }
 }
 
@@ -244,6 +363,8 @@ pub struct Sim {
     /// first r-steps accepted before and after the last reversal (0: none yet)
     h_pre: f64,
     h_post: f64,
+    /// the last damper reversal stepped from, for the steps after it
+    kink: KinkGrowth,
     /// the current time and state, which the solver may have passed
     t_now: f64,
     x_now: [f64; NY],
@@ -272,6 +393,7 @@ impl Sim {
             edge_pending: false,
             h_pre: 0.0,
             h_post: 0.0,
+            kink: KinkGrowth::NONE,
             t_now: 0.0,
             x_now: [0.0; NY],
             road_seg: [0.0; 4],
@@ -291,6 +413,7 @@ impl Sim {
         let tol = self.cfg.tolerance * TOL_SAFETY;
         let mut weight = [1.0; NY];
         weight[Q] = 0.0;
+        weight[PAD] = 0.0;
         self.ode = Dopri5::new(tol, [tol; NY], weight);
         let mut y = [0.0; NY];
         y[..NX].copy_from_slice(&self.cfg.x0);
@@ -306,6 +429,7 @@ impl Sim {
         self.edge_pending = false;
         self.h_pre = 0.0;
         self.h_post = 0.0;
+        self.kink = KinkGrowth::NONE;
         self.t_now = t0;
         self.x_now = y;
         self.tracked_to = t0;
@@ -343,6 +467,9 @@ impl Sim {
         w.bool(self.edge_pending);
         w.f64(self.h_pre);
         w.f64(self.h_post);
+        w.f64(self.kink.t_star);
+        w.f64(self.kink.c);
+        w.f64(self.kink.h_ref);
         w.f64(self.t_now);
         w.f64s(&self.x_now);
         w.f64s(&self.road_seg);
@@ -382,6 +509,11 @@ impl Sim {
         sim.edge_pending = r.bool()?;
         sim.h_pre = r.f64()?;
         sim.h_post = r.f64()?;
+        sim.kink = KinkGrowth {
+            t_star: r.f64()?,
+            c: r.f64()?,
+            h_ref: r.f64()?,
+        };
         sim.t_now = r.f64()?;
         sim.x_now = r.f64s()?;
         sim.road_seg = r.f64s()?;
@@ -394,12 +526,15 @@ impl Sim {
             sim.h_after_edge,
             sim.h_pre,
             sim.h_post,
+            sim.kink.c,
+            sim.kink.h_ref,
             sim.t_now,
             sim.tracked_to,
+            sim.kink.t_star,
         ];
         if sim.edges.is_some() != (square && sim.started)
             || !finite(&scalars)
-            || scalars[..3].iter().any(|&h| h < 0.0)
+            || scalars[..5].iter().any(|&h| h < 0.0)
             || !finite(&sim.x_now)
             || !finite(&sim.stats.max)
             || sim.stats.max.iter().any(|&m| m < 0.0)
@@ -583,8 +718,15 @@ impl Sim {
         let budget = max_steps(t_end - self.t_now);
         loop {
             if self.ode.t >= t_end {
-                self.track_to(t_end);
-                self.commit(t_end);
+                // the state at t_end serves the statistics and the outputs
+                let x_end = if self.ode.t == t_end {
+                    self.ode.y
+                } else {
+                    self.ode.dense(t_end)
+                };
+                self.track_to_state(t_end, &x_end);
+                self.t_now = t_end;
+                self.x_now = x_end;
                 return Ok(());
             }
             self.track_to(self.ode.t);
@@ -611,23 +753,36 @@ impl Sim {
 
     /// Statistics over [tracked_to, b] within the last t-step of the solver.
     fn track_to(&mut self, b: f64) {
-        if b > self.tracked_to {
-            let (_, h) = self.ode.last_step();
+        if b > self.tracked_to && self.stats.open && self.ode.last_step().1 > 0.0 {
+            let x_b = if b >= self.ode.t {
+                self.ode.y
+            } else {
+                self.ode.dense(b)
+            };
+            self.track_to_state(b, &x_b);
+        }
+        self.tracked_to = self.tracked_to.max(b);
+    }
+
+    /// [`Sim::track_to`] with the state at b known.
+    fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
+        let a = self.tracked_to;
+        if b > a {
+            let (t_old, h) = self.ode.last_step();
             if self.stats.open && h > 0.0 {
-                track_max_between(&mut self.stats.max, &self.ode, self.tracked_to, b);
+                // the state at a: the current point's, the step's start, or
+                // the dense output's
+                let x_a = if a == self.t_now {
+                    self.x_now
+                } else if a == t_old {
+                    *self.ode.step_start_state()
+                } else {
+                    self.ode.dense(a)
+                };
+                track_max_between(&mut self.stats.max, &self.ode, a, &x_a, b, x_b);
             }
             self.tracked_to = b;
         }
-    }
-
-    /// Makes `t` (within the last solver step) the current time.
-    fn commit(&mut self, t: f64) {
-        self.t_now = t;
-        self.x_now = if self.ode.t == t {
-            self.ode.y
-        } else {
-            self.ode.dense(t)
-        };
     }
 
     /// Road heights the solver is using now.
@@ -655,6 +810,7 @@ impl Sim {
         }
         self.du_sign = self.du_signs();
         self.du_skip = [false; 4];
+        self.kink = KinkGrowth::NONE;
     }
 
     fn cross_break(&mut self, brk: f64) {
@@ -668,6 +824,7 @@ impl Sim {
                 if self.h_after_edge > 0.0 {
                     self.ode.h = self.ode.h.min(self.h_after_edge);
                 }
+                self.kink = KinkGrowth::NONE;
                 self.edge_pending = true;
             }
         }
@@ -677,9 +834,40 @@ impl Sim {
     }
 
     fn dopri_step(&mut self, limit: f64, t_end: f64) -> Result<(), SimError> {
+        // after a reversal, grow the steps as fast as its kink allows
+        if self.kink.c > 0.0 {
+            let h = self.kink.step(self.ode.t);
+            if h >= self.kink.h_ref {
+                self.ode.h = self.ode.h.max(self.kink.h_ref);
+                self.kink = KinkGrowth::NONE;
+            } else {
+                self.ode.h = self.ode.h.max(h);
+            }
+        }
         let t0 = self.ode.t;
         let h_proposal = self.ode.h;
         let probe = self.cfg.damper_events;
+        // a reversal the step would cross: end the step on it instead
+        let mut limit = limit;
+        let mut landing = false;
+        if self.cfg.damper_events && !self.cfg.sqrt_substitution {
+            let (aim, now) = self.predict_reversal(h_proposal, limit);
+            for (skip, on) in self.du_skip.iter_mut().zip(now) {
+                *skip |= on;
+            }
+            if let Some((t_aim, on_kink)) = aim {
+                // within a sliver of the point the step would end on anyway:
+                // end there, the next step finds the reversal under its feet
+                let stop = limit.min(t_end);
+                let sliver = 1e-9 * h_proposal + 4e-12 * (1.0 + stop.abs());
+                if t_aim < stop - sliver {
+                    limit = t_aim;
+                    landing = on_kink;
+                } else {
+                    limit = stop;
+                }
+            }
+        }
         let (mut h_taken, provisional) = self.solver_step_probed(limit, probe)?;
         let mut du = [0.0; 4];
         let mut reversal = None;
@@ -700,6 +888,15 @@ impl Sim {
             self.edge_pending = false;
         }
         let mut fresh = [false; 4];
+        if landing && reversal.is_none() && self.ode.t == limit {
+            let h_ref = self.ode.h.max(h_proposal);
+            let (on, h_next, t_star) = self.on_reversal(h_ref);
+            if on.iter().any(|&f| f) {
+                fresh = on;
+                self.ode.h = h_next;
+                self.kink = self.kink_growth(on, h_ref, t_star);
+            }
+        }
         if self.cfg.damper_events {
             if let Some((t_root, corners)) = reversal {
                 let (_, h_tentative) = self.ode.last_step();
@@ -727,7 +924,9 @@ impl Sim {
                 self.solver_step(t_root)?;
                 if self.ode.t == t_root {
                     fresh = corners;
-                    self.ode.h = self.ode.h.max(h_proposal);
+                    let h_ref = self.ode.h.max(h_proposal);
+                    self.ode.h = self.first_step_after(corners, h_ref);
+                    self.kink = self.kink_growth(corners, h_ref, self.ode.t);
                 }
                 self.car.deflection_rates(&self.ode.y[..NX], &mut du);
             }
@@ -736,6 +935,156 @@ impl Sim {
         // an accepted DOPRI5 step is finite (a non-finite trial counts as
         // rejected); its statistics are taken by `advance` up to the point it commits
         Ok(())
+    }
+
+    /// Damper reversals ahead, so that a step ends on one instead of
+    /// crossing it (a step across a kink is thrown away and redone). From
+    /// the current state, the Newton distance -u-dot_j / u-ddot_j when it is
+    /// short; otherwise the root of the last step's dense output extrapolated
+    /// over the next `h` (not past `limit`). Returns the time to aim the
+    /// step at, with `true` if that is the reversal itself (an earlier point
+    /// when the kink is farther than the last step before it may be, see
+    /// [`kink_step`]), and the corners already on a reversal (within
+    /// round-off). Nothing when the right-hand side changed since that step
+    /// (edge, new inputs, restart).
+    fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
+        let mut now = [false; 4];
+        let (t_old, h_old) = self.ode.last_step();
+        let t = self.ode.t;
+        let reach = h.min(limit - t);
+        if self.ode.derivative().is_none()
+            || h_old <= 0.0
+            || reach <= 0.0
+            || ((t - t_old) / h_old - 1.0).abs() > 1e-9
+        {
+            return (None, now);
+        }
+        // u-dot_j of the dense output as one quartic in s per corner, with
+        // the cosines of the current angles (they hardly change over a step)
+        let x = &self.ode.y;
+        let w = self.car.deflection_rate_weights(x[PHI], x[THETA]);
+        let (pz, pth, pph) = (
+            self.ode.dense_poly(Z_S + VEL),
+            self.ode.dense_poly(THETA + VEL),
+            self.ode.dense_poly(PHI + VEL),
+        );
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        // closer than a sliver of the next step: on it already
+        let sliver = 1e-9 * h + 4e-12 * (1.0 + t.abs());
+        // an extrapolation much beyond the step says little
+        let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
+        let mut best: Option<(f64, bool)> = None;
+        for j in 0..4 {
+            if self.du_skip[j] {
+                continue;
+            }
+            let pu = self.ode.dense_poly(Z_U + j + VEL);
+            let c: [f64; 5] =
+                std::array::from_fn(|k| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[k]);
+            let g = |s: f64| {
+                let v = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
+                let d = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
+                (v, d)
+            };
+            let (du, slope) = g(1.0);
+            // the Newton distance in t
+            let dt = -du / slope * h_old;
+            if (0.0..=sliver).contains(&dt) {
+                now[j] = true;
+                continue;
+            }
+            let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
+                t + dt
+            } else {
+                if (g(s_end).0 >= 0.0) == self.du_sign[j] {
+                    continue;
+                }
+                let s_tol = 4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old;
+                t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
+            };
+            let strength = self.car.reversal_strength(j, slope / h_old);
+            let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
+            let aim = if t_root - t > 1.5 * h_last {
+                (t_root - h_last, false)
+            } else {
+                (t_root, true)
+            };
+            if aim.0 > t && best.is_none_or(|b| aim.0 < b.0) {
+                best = Some(aim);
+            }
+        }
+        (best, now)
+    }
+
+    /// The corners (of those not on a reversal already) whose reversal lies
+    /// just ahead of the current point (the Newton distance dt = -u-dot /
+    /// u-ddot from the state, within a hundredth of the step that would
+    /// follow; or behind it by round-off), the size of that step, and the
+    /// time of the kink. The step is at most `h`, and no more than the
+    /// first step after a kink may be (see [`kink_step`]), less the cost
+    /// of starting dt before the kink: its first stage sees the square-root
+    /// term c sqrt(dt) (c: the term's strength) on the wrong side, weighted
+    /// by b1 h, which adds b1 c sqrt(dt) h to the error.
+    fn on_reversal(&self, h: f64) -> ([bool; 4], f64, f64) {
+        let mut on = [false; 4];
+        let t = self.ode.t;
+        let Some(f) = self.ode.derivative() else {
+            return (on, h, t);
+        };
+        let x = &self.ode.y[..NX];
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(x, &mut du);
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        // a root just behind, within round-off of the step's end, was
+        // passed over as sitting there (see `reversal_in`)
+        let (_, h_last) = self.ode.last_step();
+        let behind = 1e-9 * h_last.max(h) + 4e-12 * (1.0 + t.abs());
+        let (mut h_next, mut t_star) = (h, t);
+        for j in 0..4 {
+            let dt = -du[j] / ddu[j];
+            let c = self.car.reversal_strength(j, ddu[j]);
+            let h_j = h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]));
+            if !self.du_skip[j] && dt >= -behind && dt <= 0.01 * h_j {
+                on[j] = true;
+                let miss = dt.max(0.0);
+                h_next = h_next.min(h_j.min(kink_step_missed(c, tol, x[Z_U + j + VEL], miss)));
+                t_star = t_star.max(t + miss);
+            }
+        }
+        (on, h_next, t_star)
+    }
+
+    /// What the steps after a reversal of `corners` at the current point
+    /// need to know to grow back to `h_ref` (see [`KinkGrowth`]).
+    fn kink_growth(&self, corners: [bool; 4], h_ref: f64, t_star: f64) -> KinkGrowth {
+        let Some(f) = self.ode.derivative() else {
+            return KinkGrowth::NONE;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        let c = (0..4).filter(|&j| corners[j]).fold(0.0, |c: f64, j| {
+            let sc = 0.9 * tol * (1.0 + x[Z_U + j + VEL].abs());
+            c.max(self.car.reversal_strength(j, ddu[j]) / sc)
+        });
+        KinkGrowth { t_star, c, h_ref }
+    }
+
+    /// The first step from a reversal of `corners` at the current point: at
+    /// most `h`, and no more than [`kink_step`] with the error constant of a
+    /// step that starts on a kink.
+    fn first_step_after(&self, corners: [bool; 4], h: f64) -> f64 {
+        let Some(f) = self.ode.derivative() else {
+            return h;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.cfg.tolerance * TOL_SAFETY;
+        (0..4).filter(|&j| corners[j]).fold(h, |h, j| {
+            let c = self.car.reversal_strength(j, ddu[j]);
+            h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]))
+        })
     }
 
     /// Integrates across a damper reversal at about `t_root` without losing
@@ -905,10 +1254,14 @@ impl Sim {
     ) -> Option<(f64, [bool; 4])> {
         let (r0, h) = ode.last_step();
         let mut roots = [f64::INFINITY; 4];
+        let mut poly = None;
         for j in 0..4 {
             if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let g = |r: f64| du_dense(&self.car, ode, j, r);
-                let root = find_root(&g, r0, r0 + h, !self.du_sign[j]);
+                let p: &DuPoly = poly.get_or_insert_with(|| DuPoly::new(ode));
+                // in the step's normalised time s, to round-off in t
+                let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
+                let s = newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol);
+                let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
                 let sliver = 1e-9 * h + 4e-12 * (1.0 + r0.abs());
@@ -1003,37 +1356,118 @@ impl Sim {
 fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {
-        track_max_between(max, ode, t0, ode.t);
+        track_max_between(max, ode, t0, ode.step_start_state(), ode.t, &ode.y);
     }
 }
 
-/// u-dot_j at time t of the last step's dense output, from the six
-/// components it needs (the root function of the reversal events).
-#[inline]
-fn du_dense(car: &Car, ode: &Dopri5<NY>, j: usize, t: f64) -> f64 {
-    let mut x = [0.0; NX];
-    for i in [PHI, THETA, Z_S + VEL, PHI + VEL, THETA + VEL, Z_U + j + VEL] {
-        x[i] = ode.dense_component(i, t);
+/// State components that u-dot_j needs (SPEC 1.1): the body angles (for
+/// their cosines), the body velocities and the wheel velocities.
+const DU_INDEX: [usize; 9] = [
+    PHI,
+    THETA,
+    Z_S + VEL,
+    PHI + VEL,
+    THETA + VEL,
+    Z_U + VEL,
+    Z_U + 1 + VEL,
+    Z_U + 2 + VEL,
+    Z_U + 3 + VEL,
+];
+
+/// The dense output of the last step, restricted to [`DU_INDEX`], as
+/// polynomials in the step's normalised time s: the root function of the
+/// reversal events, u-dot_j(s), and its slope cost a few multiply-adds each.
+struct DuPoly {
+    p: [[f64; 5]; 9],
+}
+
+impl DuPoly {
+    fn new(ode: &Dopri5<NY>) -> DuPoly {
+        DuPoly {
+            p: DU_INDEX.map(|i| ode.dense_poly(i)),
+        }
     }
-    car.deflection_rate(&x, j)
+
+    /// u-dot_j at s and its slope d/ds. The slope holds the cosines of the
+    /// angles fixed (their rate is second order in the small angles): it
+    /// only steers the Newton iteration, the value is exact.
+    #[inline]
+    fn du(&self, car: &Car, j: usize, s: f64) -> (f64, f64) {
+        let mut x = [0.0; NX];
+        let mut dx = [0.0; NX];
+        for (k, &i) in DU_INDEX.iter().enumerate() {
+            let c = &self.p[k];
+            x[i] = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
+            dx[i] = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
+        }
+        dx[PHI] = x[PHI];
+        dx[THETA] = x[THETA];
+        (car.deflection_rate(&x, j), car.deflection_rate(&dx, j))
+    }
+}
+
+/// Root in [a, b] of g (value and slope) where g changes sign, `rising` if
+/// g goes from negative to positive: Newton's method kept inside a shrinking
+/// bracket (regula falsi where a Newton step would leave it), until the
+/// correction is below `s_tol`. Returns a or b if g has no sign change.
+fn newton_root(g: impl Fn(f64) -> (f64, f64), a: f64, b: f64, rising: bool, s_tol: f64) -> f64 {
+    let sgn = if rising { 1.0 } else { -1.0 };
+    let (mut lo, mut hi) = (a, b);
+    let (mut g_lo, mut g_hi) = (sgn * g(lo).0, sgn * g(hi).0);
+    if g_lo >= 0.0 {
+        return lo;
+    }
+    if g_hi <= 0.0 {
+        return hi;
+    }
+    let mut s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+    for _ in 0..100 {
+        let (v, d) = g(s);
+        let (v, d) = (sgn * v, sgn * d);
+        if v == 0.0 {
+            return s;
+        }
+        if v < 0.0 {
+            lo = s;
+            g_lo = v;
+        } else {
+            hi = s;
+            g_hi = v;
+        }
+        let newton = s - v / d;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            let falsi = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+            if falsi > lo && falsi < hi {
+                falsi
+            } else {
+                0.5 * (lo + hi)
+            }
+        };
+        if (next - s).abs() <= s_tol || hi - lo <= s_tol {
+            return next;
+        }
+        s = next;
+    }
+    s
 }
 
 /// Maxima over [a, b] inside the last step of `ode` (in its own independent
-/// variable, t or r): the value at b and
-/// any extremum inside where the dense velocity changes sign.
-fn track_max_between(max: &mut [f64; N_MAX], ode: &Dopri5<NY>, a: f64, b: f64) {
-    // at the end of the step the solution itself, not its interpolant
-    let at = |i: usize, t: f64| {
-        if t >= ode.t {
-            ode.y[i]
-        } else {
-            ode.dense_component(i, t)
-        }
-    };
+/// variable, t or r), from the states `x_a`, `x_b` there: the value at b and
+/// any extremum inside where the velocity changes sign (found on the dense
+/// output).
+fn track_max_between(
+    max: &mut [f64; N_MAX],
+    ode: &Dopri5<NY>,
+    a: f64,
+    x_a: &[f64; NY],
+    b: f64,
+    x_b: &[f64; NY],
+) {
     for (k, &i) in MAX_INDEX.iter().enumerate() {
-        let mut m = max[k].max(at(i, b).abs());
-        let v0 = ode.dense_component(i + VEL, a);
-        let v1 = at(i + VEL, b);
+        let mut m = max[k].max(x_b[i].abs());
+        let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
         if (v0 > 0.0) != (v1 > 0.0) {
             let g = |t: f64| ode.dense_component(i + VEL, t);
             let root = find_root(&g, a, b, v1 > 0.0);
@@ -1142,4 +1576,48 @@ fn find_root(g: &impl Fn(f64) -> f64, a: f64, b: f64, rising: bool) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{KINK_END, KINK_GROWTH_V, KINK_START};
+
+    /// DOPRI5's 5th-order weights and nodes (Hairer, Norsett, Wanner).
+    const B: [f64; 7] = [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+        0.0,
+    ];
+    const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+
+    /// Quadrature error of the weights on (rho + s)^(1/2), s in [0, 1].
+    fn t(rho: f64) -> f64 {
+        let exact = 2.0 / 3.0 * ((1.0 + rho).powf(1.5) - rho.powf(1.5));
+        exact
+            - B.iter()
+                .zip(&C)
+                .map(|(b, c)| b * (rho + c).sqrt())
+                .sum::<f64>()
+    }
+
+    /// The error constants of the steps next to a kink are those of the tableau.
+    #[test]
+    fn kink_constants_follow_from_the_tableau() {
+        let end = 2.0 / 3.0
+            - B.iter()
+                .zip(&C)
+                .map(|(b, c)| b * (1.0 - c).sqrt())
+                .sum::<f64>();
+        assert!((end / KINK_END - 1.0).abs() < 1e-12, "{end}");
+        assert!((t(0.0) / KINK_START - 1.0).abs() < 1e-12, "{}", t(0.0));
+        for (k, &v) in KINK_GROWTH_V.iter().enumerate() {
+            let rho = 2f64.powf((k as f64 - 12.0) / 2.0);
+            let want = t(rho) / rho.powf(1.5);
+            assert!((v / want - 1.0).abs() < 1e-8, "k {k}: {v} vs {want}");
+        }
+    }
 }

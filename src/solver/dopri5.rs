@@ -56,8 +56,69 @@ const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 
+/// log2(1e-4): the floor of the previous error in the PI controller.
+const LOG2_1E_4: f64 = -13.287_712_379_549_449;
+
 /// Smallest step relative to |t| before the solver gives up.
 const H_MIN_REL: f64 = 1e-12;
+
+/// x^p for finite x > 0 and |p| <= 1, to about 1e-6 relative: the
+/// step-size controller's factors need no more, and the library `powf` cost
+/// as much as a tenth of a whole run.
+#[inline]
+fn pow_approx(x: f64, p: f64) -> f64 {
+    exp2_approx(p * log2_approx(x))
+}
+
+/// log2 x for finite x >= 0 (-inf for 0), to about 1e-6 absolute: the
+/// exponent, plus log2 of the mantissa m from the atanh series of
+/// (m - 1) / (m + 1). Subnormals behave as 1e-300.
+#[inline]
+fn log2_approx(x: f64) -> f64 {
+    if x <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    let bits = x.max(1e-300).to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    // m in [1, 2): t in [0, 1/3], log2 m = (2 / ln 2) atanh t
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let atanh =
+        t * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0 + t2 / 11.0)))));
+    e as f64 + 2.0 * std::f64::consts::LOG2_E * atanh
+}
+
+/// 2^y to about 1e-6 relative (0 below 2^-1000): the integer part into
+/// the exponent, 2^f from the Taylor series of e^(f ln 2).
+#[inline]
+fn exp2_approx(y: f64) -> f64 {
+    if y < -1000.0 {
+        return 0.0;
+    }
+    // floor without a library call (|y| <= 1100 here)
+    let n = y as i64 as f64;
+    let n = if n > y { n - 1.0 } else { n };
+    let f = (y - n) * std::f64::consts::LN_2;
+    // e^f for f in [0, ln 2)
+    const INV_FACT: [f64; 10] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362880.0,
+    ];
+    let mut ef = INV_FACT[9];
+    for c in INV_FACT[..9].iter().rev() {
+        ef = ef * f + c;
+    }
+    f64::from_bits(((n as i64 + 1023) as u64) << 52) * ef
+}
 
 /// Adaptive DOPRI5 state for an `N`-dimensional system.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,7 +158,7 @@ impl<const N: usize> Dopri5<N> {
             f: [0.0; N],
             fsal: false,
             h: 0.0,
-            facold_beta: 1e-4f64.powf(BETA),
+            facold_beta: pow_approx(1e-4, BETA),
             rtol,
             atol,
             err_weight,
@@ -234,11 +295,13 @@ impl<const N: usize> Dopri5<N> {
             }
             let err = self.attempt(sys, h);
             if err <= 1.0 {
-                // PI control: the previous accepted error damps the change
-                let fac11 = err.powf(EXPO1);
-                let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                self.facold_beta = err.max(1e-4).powf(BETA);
-                let h_next = h / fac;
+                // PI control: the previous accepted error damps the change,
+                // h_next = h SAFE err_old^beta / err^expo1 within the factor
+                // limits (one logarithm for both powers, no division)
+                let log_err = log2_approx(err);
+                let grow = SAFE * self.facold_beta * exp2_approx(-EXPO1 * log_err);
+                let h_next = h * grow.clamp(FAC_MIN, FAC_MAX);
+                self.facold_beta = exp2_approx(BETA * log_err.max(LOG2_1E_4));
                 self.store_dense(h);
                 self.t = if lands { t_limit } else { self.t + h };
                 self.y = self.y_new;
@@ -270,8 +333,7 @@ impl<const N: usize> Dopri5<N> {
                 return Ok((h, true));
             }
             self.counters.rejected += 1;
-            let fac11 = err.powf(EXPO1);
-            self.h = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+            self.h = h * (SAFE * pow_approx(err, -EXPO1)).max(FAC_MIN);
         }
     }
 
@@ -347,6 +409,12 @@ impl<const N: usize> Dopri5<N> {
         self.h_old = h;
     }
 
+    /// The state at the start of the last accepted step (its dense output at s = 0).
+    #[inline]
+    pub fn step_start_state(&self) -> &[f64; N] {
+        &self.cont[0]
+    }
+
     /// Start time and size of the last accepted step.
     pub fn last_step(&self) -> (f64, f64) {
         (self.t_old, self.h_old)
@@ -355,19 +423,49 @@ impl<const N: usize> Dopri5<N> {
     /// Component `i` of the dense output at time `t` within the last step.
     #[inline]
     pub fn dense_component(&self, i: usize, t: f64) -> f64 {
-        let th = if self.h_old > 0.0 {
+        self.dense_at_s(i, self.normalised(t))
+    }
+
+    /// The normalised time s = (t - t_old) / h_old of `t` in the last step.
+    #[inline]
+    pub fn normalised(&self, t: f64) -> f64 {
+        if self.h_old > 0.0 {
             (t - self.t_old) / self.h_old
         } else {
             0.0
-        };
-        let th1 = 1.0 - th;
+        }
+    }
+
+    /// Component `i` of the dense output at normalised time `s` (see
+    /// [`Dopri5::normalised`]), for callers that read several components at
+    /// one time.
+    #[inline]
+    pub fn dense_at_s(&self, i: usize, s: f64) -> f64 {
+        let s1 = 1.0 - s;
         let c = &self.cont;
-        c[0][i] + th * (c[1][i] + th1 * (c[2][i] + th * (c[3][i] + th1 * c[4][i])))
+        c[0][i] + s * (c[1][i] + s1 * (c[2][i] + s * (c[3][i] + s1 * c[4][i])))
+    }
+
+    /// Component `i` of the last step's dense output as a polynomial in the
+    /// normalised time s = (t - t_old) / h_old: the coefficients of s^0..s^4
+    /// (Hairer's CONTD5 form c0 + s (c1 + (1-s) (c2 + s (c3 + (1-s) c4)))
+    /// multiplied out once, for callers that evaluate it many times).
+    #[inline]
+    pub fn dense_poly(&self, i: usize) -> [f64; 5] {
+        let c = &self.cont;
+        [
+            c[0][i],
+            c[1][i] + c[2][i],
+            c[3][i] + c[4][i] - c[2][i],
+            -(c[3][i] + 2.0 * c[4][i]),
+            c[4][i],
+        ]
     }
 
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
-        std::array::from_fn(|i| self.dense_component(i, t))
+        let s = self.normalised(t);
+        std::array::from_fn(|i| self.dense_at_s(i, s))
     }
 
     /// Rolls the last accepted step back to its start (to redo it shorter,
@@ -452,5 +550,27 @@ impl<const N: usize> Dopri5<N> {
             y_new: [0.0; N],
             counters,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pow_approx;
+
+    /// The controller's power agrees with the library's to 1e-6 relative
+    /// over the range of scaled errors it sees.
+    #[test]
+    fn pow_approx_is_close() {
+        let mut worst: f64 = 0.0;
+        for k in -3000..=3000 {
+            let x = 10f64.powf(k as f64 / 100.0);
+            for p in [0.04, 0.17, 0.2, 1.0, -0.17] {
+                let rel = (pow_approx(x, p) / x.powf(p) - 1.0).abs();
+                worst = worst.max(rel);
+            }
+        }
+        assert!(worst < 1e-6, "worst relative error {worst:e}");
+        assert_eq!(pow_approx(0.0, 0.17), 0.0);
+        assert!((super::LOG2_1E_4 - 1e-4f64.log2()).abs() < 1e-14);
     }
 }
