@@ -181,6 +181,69 @@ fn main() {
         .ok();
     }
     println!("\nwrote out/work_precision.csv");
+    fmu_time(reps);
+}
+
+/// FMU time of the default run through the FMI layer (the glue's instance,
+/// as fmi2DoStep and fmi2GetReal reach it, less the C trampolines): doSteps
+/// alone, and doSteps with the 7 positions read after each one, as a master
+/// that records outputs does (each read after a step computes the outputs
+/// once).
+fn fmu_time(reps: usize) {
+    use fmi2_export::instance::Instance;
+    use fmi2_export::log::{CallbackFunctions, Logger};
+    use fmi2_export::VarType;
+    let silent = CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let positions: Vec<u32> = [
+        "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr",
+    ]
+    .iter()
+    .map(|n| fullcar::vars::vr(n).expect("position output"))
+    .collect();
+    println!(
+        "\nFMU time through the FMI layer (default run, median of {reps}):\n{:>9} {:>12} {:>12} {:>18}",
+        "tol", "ms 1x20s", "ms 20k x1ms", "ms 20k x1ms+read"
+    );
+    for tol in [1e-6, 1e-8] {
+        let time = |n: u64, read: bool| {
+            let mut times = Vec::with_capacity(reps);
+            for _ in 0..reps {
+                let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
+                inst.setup_experiment(Some(tol), 0.0, Some(T_END))
+                    .expect("setup");
+                inst.enter_initialization_mode().expect("enter init");
+                inst.exit_initialization_mode().expect("exit init");
+                let mut out = [0.0; 7];
+                let h = T_END / n as f64;
+                let t = Instant::now();
+                for k in 0..n {
+                    inst.do_step(k as f64 * h, h).expect("doStep");
+                    if read {
+                        inst.get_values(VarType::Real, &positions, &mut out)
+                            .expect("getReal");
+                        black_box(&out);
+                    }
+                }
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+                black_box(&inst);
+            }
+            times.sort_by(f64::total_cmp);
+            times[reps / 2]
+        };
+        println!(
+            "{:>9.0e} {:>12.3} {:>12.3} {:>18.3}",
+            tol,
+            time(1, false),
+            time(N_FINE, false),
+            time(N_FINE, true)
+        );
+    }
 }
 
 fn rhs_cost() {

@@ -81,6 +81,12 @@ impl Model for Sim {
         s.is_finite()
     }
 
+    /// The state and the statistics: what the outputs are computed from.
+    fn is_finite(&self) -> bool {
+        let s = self.stats();
+        self.x().iter().chain(&s.max).all(|v| v.is_finite()) && s.a_z_s_rms.is_finite()
+    }
+
     /// Positions and velocities: the state derivative (Eq. 5-7).
     fn output_derivative(s: &Snapshot, vr: usize) -> Option<f64> {
         let name = VARS.get(vr)?.name;

@@ -579,8 +579,7 @@ impl<M: Model> Instance<M> {
         self.core.dirty = true;
         match self.core.model.advance(t_end) {
             Ok(()) => {
-                let finite = M::snapshot_is_finite(self.snapshot()?);
-                if !finite {
+                if !self.core.model.is_finite() {
                     self.core.mode = Phase::StepFailed;
                     return Err(FmiError::Discard(format!(
                         "the solution is not finite at t = {t_end:?} s"

@@ -64,6 +64,13 @@ pub trait Model: Clone + Sized + 'static {
     fn snapshot(&self) -> Self::Snapshot;
     /// Every value an output can show is finite.
     fn snapshot_is_finite(s: &Self::Snapshot) -> bool;
+    /// Whether the run is still finite after a step (checked by every
+    /// doStep, before the master reads anything). The default builds the
+    /// snapshot; a model with costly outputs checks its state instead (the
+    /// outputs are checked again when read: no NaN is ever returned).
+    fn is_finite(&self) -> bool {
+        Self::snapshot_is_finite(&self.snapshot())
+    }
     /// First time derivative of the output in row `vr`, where the model
     /// knows it (fmi2GetRealOutputDerivatives); `None` otherwise.
     fn output_derivative(s: &Self::Snapshot, vr: usize) -> Option<f64>;
