@@ -92,7 +92,7 @@ impl Model for Sim {
         let name = VARS.get(vr)?.name;
         let i = STATE_NAMES.iter().position(|&n| n == name)?;
         debug_assert!(i < NX);
-        Some(s.dx[i])
+        Some(s.derived().dx[i])
     }
 
     /// The tolerance is not a table parameter, so it is saved here.

@@ -6,6 +6,7 @@ use crate::blob::{BlobError, Reader, Writer};
 use crate::model::{Car, CarParams, Forces, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{rk4_step, Counters, Dopri5, Rhs, SolverError};
+use std::sync::Arc;
 
 /// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
 /// and one idle component (always 0, out of the error control) that makes
@@ -347,7 +348,8 @@ const MAX_INDEX: [usize; N_MAX] = [Z_S, PHI, THETA, Z_U, Z_U + 1, Z_U + 2, Z_U +
 pub struct Sim {
     pub cfg: Config,
     pub inputs: Inputs,
-    car: Car,
+    /// shared with the output snapshots, which compute forces from it lazily
+    car: Arc<Car>,
     ode: Dopri5<NY>,
     edges: Option<EdgeTracker>,
     stats: Stats,
@@ -379,7 +381,7 @@ pub struct Sim {
 
 impl Sim {
     pub fn new(cfg: Config) -> Sim {
-        let car = Car::new(&cfg.car);
+        let car = Arc::new(Car::new(&cfg.car));
         Sim {
             car,
             ode: Dopri5::new(cfg.tolerance, [cfg.tolerance; NY], [1.0; NY]),
@@ -409,7 +411,7 @@ impl Sim {
     pub fn start(&mut self, t0: f64) -> Result<(), ParamError> {
         self.cfg.validate()?;
         crate::model::check("start time", t0, true, "must be finite")?;
-        self.car = Car::new(&self.cfg.car);
+        self.car = Arc::new(Car::new(&self.cfg.car));
         let tol = self.cfg.tolerance * TOL_SAFETY;
         let mut weight = [1.0; NY];
         weight[Q] = 0.0;
@@ -604,6 +606,16 @@ impl Sim {
 
     fn f_act_now(&self) -> [f64; 4] {
         self.inputs.f_act.map(|r| r.at(self.t_now))
+    }
+
+    /// The car, shared (for output snapshots).
+    pub fn car(&self) -> &Arc<Car> {
+        &self.car
+    }
+
+    /// Actuator forces applied now.
+    pub fn f_act(&self) -> [f64; 4] {
+        self.f_act_now()
     }
 
     /// Forces and accelerations at the current state (for outputs).

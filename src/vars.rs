@@ -4,11 +4,12 @@
 //! Parameter start values are read from [`Config::default`], so no value
 //! reference and no default is written twice.
 
-use crate::model::{FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
+use crate::model::{Car, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use crate::sim::{Config, Sim, Stats, N_MAX};
 use crate::solver::Counters;
 use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
-use std::sync::LazyLock;
+use std::cell::OnceCell;
+use std::sync::{Arc, LazyLock};
 
 /// A row of FullCar's table (the glue's row type for this model).
 pub type Var = fmi2_export::Var<Config, Snapshot>;
@@ -38,55 +39,84 @@ const INITIAL_NAMES: [&str; NX] = [
     "dz_u_rr_0",
 ];
 
-/// What the outputs read: computed once after each change, not per get.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// What the outputs read: taken once after each change, not per get. The
+/// state, road and statistics are copied; the forces and accelerations (a
+/// right-hand-side evaluation and the force laws, Eqs. 1-9) are computed on
+/// the first read of an output that needs them, so a master that reads only
+/// positions does not pay for them.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Snapshot {
     pub t: f64,
     pub x: [f64; NX],
+    pub road: [f64; 4],
+    pub f_act: [f64; 4],
+    pub stats: Stats,
+    pub counters: Counters,
+    car: Option<Arc<Car>>,
+    derived: OnceCell<Derived>,
+}
+
+/// The outputs that need the forces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Derived {
     /// a_z_s, a_phi, a_theta
     pub acc: [f64; 3],
-    pub road: [f64; 4],
     pub defl: [f64; 4],
     pub f_tire: [f64; 4],
     pub m_bar: f64,
     /// time derivative of the state (for fmi2GetRealOutputDerivatives)
     pub dx: [f64; NX],
-    pub stats: Stats,
-    pub counters: Counters,
 }
 
 impl Snapshot {
     /// Every value an output can show is finite.
     pub fn is_finite(&self) -> bool {
         let s = &self.stats;
-        [self.t, self.m_bar, s.a_z_s_rms]
+        let d = self.derived();
+        [self.t, d.m_bar, s.a_z_s_rms]
             .iter()
             .chain(&self.x)
-            .chain(&self.acc)
+            .chain(&d.acc)
             .chain(&self.road)
-            .chain(&self.defl)
-            .chain(&self.f_tire)
-            .chain(&self.dx)
+            .chain(&d.defl)
+            .chain(&d.f_tire)
+            .chain(&d.dx)
             .chain(&s.max)
             .all(|v| v.is_finite())
     }
 
     pub fn of(sim: &Sim) -> Snapshot {
-        let (f, dx) = sim.forces();
         let mut x = [0.0; NX];
         x.copy_from_slice(sim.x());
         Snapshot {
             t: sim.t(),
             x,
-            acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
             road: sim.road_now(),
-            defl: f.u,
-            f_tire: f.f_tire,
-            m_bar: f.m_bar,
-            dx,
+            f_act: sim.f_act(),
             stats: sim.stats(),
             counters: sim.counters(),
+            car: Some(Arc::clone(sim.car())),
+            derived: OnceCell::new(),
         }
+    }
+
+    /// Forces and accelerations at the snapshot's state (computed once).
+    pub fn derived(&self) -> &Derived {
+        self.derived.get_or_init(|| {
+            let Some(car) = &self.car else {
+                return Derived::default();
+            };
+            let mut dx = [0.0; NX];
+            car.rhs(&self.x, &self.road, &self.f_act, &mut dx);
+            let f = car.forces(&self.x, &self.road, &self.f_act);
+            Derived {
+                acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
+                defl: f.u,
+                f_tire: f.f_tire,
+                m_bar: f.m_bar,
+                dx,
+            }
+        })
     }
 }
 
@@ -292,14 +322,16 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         output!("dz_u_rr", "m/s", "Rear-right wheel velocity", |o| o.x
             [Z_U + RR + VEL]),
         output!("a_z_s", "m/s2", "Body heave acceleration (Eq. 5)", |o| o
+            .derived()
             .acc[0]),
         output!("a_phi", "rad/s2", "Body roll acceleration (Eq. 5)", |o| o
+            .derived()
             .acc[1]),
         output!(
             "a_theta",
             "rad/s2",
             "Body pitch acceleration (Eq. 5)",
-            |o| o.acc[2]
+            |o| o.derived().acc[2]
         ),
         output!(
             "road_fl",
@@ -329,55 +361,55 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             "defl_fl",
             "m",
             "Front-left suspension deflection u, positive = extension",
-            |o| o.defl[FL]
+            |o| o.derived().defl[FL]
         ),
         output!(
             "defl_fr",
             "m",
             "Front-right suspension deflection u, positive = extension",
-            |o| o.defl[FR]
+            |o| o.derived().defl[FR]
         ),
         output!(
             "defl_rl",
             "m",
             "Rear-left suspension deflection u, positive = extension",
-            |o| o.defl[RL]
+            |o| o.derived().defl[RL]
         ),
         output!(
             "defl_rr",
             "m",
             "Rear-right suspension deflection u, positive = extension",
-            |o| o.defl[RR]
+            |o| o.derived().defl[RR]
         ),
         output!(
             "f_tire_fl",
             "N",
             "Front-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
-            |o| o.f_tire[FL]
+            |o| o.derived().f_tire[FL]
         ),
         output!(
             "f_tire_fr",
             "N",
             "Front-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
-            |o| o.f_tire[FR]
+            |o| o.derived().f_tire[FR]
         ),
         output!(
             "f_tire_rl",
             "N",
             "Rear-left tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
-            |o| o.f_tire[RL]
+            |o| o.derived().f_tire[RL]
         ),
         output!(
             "f_tire_rr",
             "N",
             "Rear-right tire force k_tire (z_u - z_road), Eq. 3 (positive = tire stretched)",
-            |o| o.f_tire[RR]
+            |o| o.derived().f_tire[RR]
         ),
         output!(
             "m_bar",
             "N.m",
             "Front stabilizer-bar moment M, Eq. 4/9",
-            |o| o.m_bar
+            |o| o.derived().m_bar
         ),
         output!("z_s_max", "m", "max |z_s| over [stats_t_start, t]", |o| o
             .stats
