@@ -7,11 +7,14 @@
 //! For the default run (square wave, sigma 1, alpha 0, beta 180, 20 s) it
 //! measures, per method and tolerance (or RK4 step): the wall time of one run
 //! as one 20 s step and as 20 000 steps of 1 ms (median of several runs), the
-//! solver's work (accepted and rejected steps, RHS evaluations), and the
-//! max error of the positions on the 1 ms grid against a tolerance-1e-12
-//! run. Methods: the default (damper reversals located, steps next to them in
-//! r = sqrt|t - t*|), reversals located but stepped in t, plain DOPRI5
-//! stepping over them, and fixed-step RK4. The cost of one RHS evaluation is
+//! solver's work (accepted and rejected steps, RHS evaluations), the max
+//! error of the positions on the 1 ms grid against a tolerance-1e-12 run,
+//! and the largest relative difference of the statistics (SPEC 1.6) between
+//! the two step patterns. Methods: damper reversals located with the steps
+//! next to them in r = sqrt|t - t*| (`sqrt_substitution`), reversals located
+//! and stepped in t (the default), plain DOPRI5 stepping over them, and
+//! fixed-step RK4. The last table is the FMU time of the default run
+//! through the FMI layer. The cost of one RHS evaluation is
 //! printed first.
 
 use fullcar::model::{Car, CarParams, NX};
@@ -126,11 +129,11 @@ fn main() {
     let mut csv = std::fs::File::create("out/work_precision.csv").expect("out/ is writable");
     writeln!(
         csv,
-        "method,tol_or_step,max_error,ms_one_step,ms_1ms_steps,accepted,rejected,nfev,nfev_1ms"
+        "method,tol_or_step,max_error,ms_one_step,ms_1ms_steps,accepted,rejected,nfev,nfev_1ms,stats_rel_diff"
     )
     .ok();
     println!(
-        "\n{:<24} {:>9} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9}",
+        "\n{:<24} {:>9} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10}",
         "method",
         "tol/step",
         "max err",
@@ -139,7 +142,8 @@ fn main() {
         "accepted",
         "rejected",
         "nfev",
-        "nfev 1ms"
+        "nfev 1ms",
+        "stats diff"
     );
     for (m, p) in rows {
         let cfg = m.config(p);
@@ -157,8 +161,17 @@ fn main() {
         let (ms1, sim1) = time_run(&cfg, 1, reps);
         let (ms2, sim2) = time_run(&cfg, N_FINE, reps);
         let (c1, c2) = (sim1.counters(), sim2.counters());
+        // the statistics of the two step patterns, largest relative difference
+        let (s1, s2) = (sim1.stats(), sim2.stats());
+        let stats_diff = s1
+            .max
+            .iter()
+            .zip(&s2.max)
+            .chain([(&s1.a_z_s_rms, &s2.a_z_s_rms)])
+            .map(|(a, b)| (a - b).abs() / a.abs().max(1e-300))
+            .fold(0.0, f64::max);
         println!(
-            "{:<24} {:>9.1e} {:>10.2e} {:>10.3} {:>10.3} {:>9} {:>9} {:>9} {:>9}",
+            "{:<24} {:>9.1e} {:>10.2e} {:>10.3} {:>10.3} {:>9} {:>9} {:>9} {:>9} {:>10.1e}",
             m.name(),
             p,
             err,
@@ -167,11 +180,12 @@ fn main() {
             c1.accepted,
             c1.rejected,
             c1.nfev,
-            c2.nfev
+            c2.nfev,
+            stats_diff
         );
         writeln!(
             csv,
-            "{},{p:e},{err:e},{ms1},{ms2},{},{},{},{}",
+            "{},{p:e},{err:e},{ms1},{ms2},{},{},{},{},{stats_diff:e}",
             m.name(),
             c1.accepted,
             c1.rejected,
@@ -193,13 +207,7 @@ fn fmu_time(reps: usize) {
     use fmi2_export::instance::Instance;
     use fmi2_export::log::{CallbackFunctions, Logger};
     use fmi2_export::VarType;
-    let silent = CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let silent = CallbackFunctions::none();
     let positions: Vec<u32> = [
         "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr",
     ]

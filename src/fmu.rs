@@ -7,7 +7,7 @@ use crate::model::NX;
 use crate::road::Ramp;
 use crate::sim::{Config, Inputs, Sim};
 use crate::vars::{Snapshot, STATE_NAMES, VARS};
-use fmi2_export::{Model, ParamError};
+use fmi2_export::{Interface, Model, ParamError};
 use std::sync::OnceLock;
 
 impl Model for Sim {
@@ -19,9 +19,9 @@ impl Model for Sim {
         &VARS
     }
 
-    fn guid() -> &'static str {
-        static GUID: OnceLock<String> = OnceLock::new();
-        GUID.get_or_init(|| crate::vars::model_description().guid())
+    fn interface() -> &'static Interface {
+        static INTERFACE: OnceLock<Interface> = OnceLock::new();
+        INTERFACE.get_or_init(|| Interface::new(crate::vars::model_description().guid()))
     }
 
     fn new(cfg: Config) -> Sim {

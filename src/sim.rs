@@ -1157,7 +1157,7 @@ impl Sim {
             let mut f = [0.0; NY];
             plant.rhs(t_star, &w.y, &mut f);
             w.counters.nfev += 1;
-            add(&mut extra, w.counters);
+            extra += w.counters;
             let mut du = [0.0; 4];
             self.car.deflection_rates(&w.y[..NX], &mut du);
             let ddu = self.car.deflection_accels(&w.y[..NX], &f[..NX]);
@@ -1178,7 +1178,7 @@ impl Sim {
             // the sign change came from an inaccurate trial: no reversal is
             // near; the stretch to t* was integrated all the same
             self.ode.restart_with(t_star, y_star, f_star);
-            add(&mut self.ode.counters, extra);
+            self.ode.counters += extra;
             return Ok([false; 4]);
         }
         let mut fresh = corners;
@@ -1236,7 +1236,7 @@ impl Sim {
                 t_end
             };
             let f_end = w.derivative().map(|f| f.map(|v| v / dtdr));
-            add(&mut extra, w.counters);
+            extra += w.counters;
             match f_end {
                 Some(f) if dtdr > 0.0 => self.ode.restart_with(t_end, w.y, f),
                 _ => self.ode.reset(t_end, w.y),
@@ -1250,7 +1250,7 @@ impl Sim {
         } else {
             self.ode.restart_with(t_star, y_star, f_star);
         }
-        add(&mut self.ode.counters, extra);
+        self.ode.counters += extra;
         Ok(fresh)
     }
 
@@ -1487,12 +1487,6 @@ fn track_max_between(
         }
         max[k] = m;
     }
-}
-
-fn add(c: &mut Counters, d: Counters) {
-    c.nfev += d.nfev;
-    c.accepted += d.accepted;
-    c.rejected += d.rejected;
 }
 
 /// The plant seen through the time map of a step next to a damper reversal

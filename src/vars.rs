@@ -7,7 +7,7 @@
 use crate::model::{Car, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use crate::sim::{Config, Sim, Stats, N_MAX};
 use crate::solver::Counters;
-use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
+use model_description::{DefaultExperiment, Fmu, Unit};
 use std::cell::OnceCell;
 use std::sync::{Arc, LazyLock};
 
@@ -152,10 +152,6 @@ const POS: Option<f64> = Some(0.0);
 fn in_deg(v: Var) -> Var {
     let shown = if v.unit == "rad/s" { "deg/s" } else { "deg" };
     v.shown_in(shown)
-}
-
-fn counter(v: Var) -> Var {
-    v.integer()
 }
 
 /// The table. Its order is the value-reference order.
@@ -456,24 +452,27 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             "RMS of the body heave acceleration over [stats_t_start, t]",
             |o| o.stats.a_z_s_rms
         ),
-        counter(output!(
+        output!(
             "solver_steps",
             "",
             "Accepted solver steps since initialization",
             |o| o.counters.accepted as f64
-        )),
-        counter(output!(
+        )
+        .integer(),
+        output!(
             "solver_rejected",
             "",
             "Rejected solver steps since initialization",
             |o| o.counters.rejected as f64
-        )),
-        counter(output!(
+        )
+        .integer(),
+        output!(
             "solver_nfev",
             "",
             "Right-hand-side evaluations since initialization",
             |o| o.counters.nfev as f64
-        )),
+        )
+        .integer(),
     ]);
     v
 });
@@ -526,32 +525,18 @@ fn units() -> Vec<Unit> {
 
 /// The interface of FullCar.fmu, generated from [`VARS`].
 pub fn model_description() -> Fmu {
-    let variables = fmi2_export::vars::variables(&VARS, &Config::default());
-    Fmu {
-        model_name: "FullCar",
-        description: "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
-                      with its own adaptive Dormand-Prince 5(4) solver",
-        author: "FullCar developers",
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: concat!("fullcar fmu_build ", env!("CARGO_PKG_VERSION")),
-        co_simulation: CoSimulation {
-            model_identifier: "FullCar",
-            can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: true,
-            max_output_derivative_order: 1,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
-        },
-        units: units(),
-        log_categories: fmi2_export::log::LOG_CATEGORIES.to_vec(),
-        default_experiment: DefaultExperiment {
+    fmi2_export::describe::<Sim>(
+        "FullCar",
+        "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
+         with its own adaptive Dormand-Prince 5(4) solver",
+        units(),
+        DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,
             tolerance: 1e-6,
             step_size: 1e-3,
         },
-        variables,
-    }
+    )
 }
 
 /// A table row by name.

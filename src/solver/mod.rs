@@ -20,6 +20,14 @@ pub struct Counters {
     pub rejected: u64,
 }
 
+impl std::ops::AddAssign for Counters {
+    fn add_assign(&mut self, d: Counters) {
+        self.nfev += d.nfev;
+        self.accepted += d.accepted;
+        self.rejected += d.rejected;
+    }
+}
+
 /// Why a solver could not go on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SolverError {

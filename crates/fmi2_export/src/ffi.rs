@@ -37,7 +37,7 @@ struct Handle<M: Model> {
 
 /// Tags handles and serialized states with this model's interface.
 fn interface<M: Model>() -> u64 {
-    crate::blob::fnv1a(M::guid().as_bytes())
+    M::interface().tag()
 }
 
 fn status_of(e: &FmiError) -> Status {
@@ -207,11 +207,11 @@ pub unsafe fn instantiate<M: Model>(
             ));
         }
         match c_str(fmu_guid, "fmuGUID") {
-            Ok(g) if g == M::guid() => {}
+            Ok(g) if g == M::interface().guid() => {}
             Ok(g) => {
                 return fail(format!(
                     "fmuGUID {g} does not match this binary's {}",
-                    M::guid()
+                    M::interface().guid()
                 ))
             }
             Err(e) => return fail(e.to_string()),

@@ -328,10 +328,11 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// Validates every parameter and starts the run at the start time.
+    /// Starts the run at the start time; the model checks the rules between
+    /// parameters (each one is within its row's range already: sets and
+    /// loaded blobs are checked against the table).
     pub fn exit_initialization_mode(&mut self) -> FmiResult {
         let t0 = self.core.start_time;
-        vars::check_ranges(M::vars(), self.core.model.config())?;
         self.core.model.start(t0)?;
         self.core.model.set_inputs(&self.core.inputs);
         self.core.t_comm = t0;
@@ -370,7 +371,6 @@ impl<M: Model> Instance<M> {
             } else {
                 // initialization mode: outputs of the start values
                 let mut trial = self.core.model.clone();
-                vars::check_ranges(M::vars(), trial.config())?;
                 trial.start(self.core.start_time)?;
                 trial.set_inputs(&self.core.inputs);
                 trial.snapshot()

@@ -23,10 +23,34 @@ mod ramp;
 pub mod vars;
 
 pub use model_description::{Causality, VarType, Variability};
+use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
 pub use ramp::Ramp;
 pub use vars::{Access, ParamError, Var};
 
 use blob::{BlobError, Reader, Writer};
+
+/// An FMU interface: its GUID and the tag derived from it, which marks
+/// instances and serialized states (checked on every call, so computed once).
+#[derive(Debug)]
+pub struct Interface {
+    guid: String,
+    tag: u64,
+}
+
+impl Interface {
+    pub fn new(guid: String) -> Interface {
+        let tag = blob::fnv1a(guid.as_bytes());
+        Interface { guid, tag }
+    }
+
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    pub fn tag(&self) -> u64 {
+        self.tag
+    }
+}
 
 /// What the glue needs of a model. The model knows nothing of FMI calls,
 /// states or pointers; the glue knows nothing of the model's physics.
@@ -38,8 +62,8 @@ pub trait Model: Clone + Sized + 'static {
 
     /// The variable table, in value-reference order.
     fn vars() -> &'static [Var<Self::Config, Self::Snapshot>];
-    /// The GUID of the interface (its modelDescription.xml), computed once.
-    fn guid() -> &'static str;
+    /// The interface (GUID of its modelDescription.xml), computed once.
+    fn interface() -> &'static Interface;
     /// Name used in log messages when the master gives no instance name.
     const NAME: &'static str;
 
@@ -83,6 +107,38 @@ pub trait Model: Clone + Sized + 'static {
     /// A line for the log category logSolver at fmi2Terminate, if any.
     fn summary(&self) -> Option<String> {
         None
+    }
+}
+
+/// The modelDescription of model `M` (modelName = modelIdentifier = `name`):
+/// the variables from its table, the capabilities and log categories from
+/// this glue (variable communication steps, FMU state and its
+/// serialization, first-order output derivatives, input ramps when the
+/// model has inputs).
+pub fn describe<M: Model>(
+    name: &'static str,
+    description: &'static str,
+    units: Vec<Unit>,
+    default_experiment: DefaultExperiment,
+) -> Fmu {
+    Fmu {
+        model_name: name,
+        description,
+        author: "FullCar developers",
+        version: env!("CARGO_PKG_VERSION"),
+        generation_tool: concat!("fullcar fmu_build ", env!("CARGO_PKG_VERSION")),
+        co_simulation: CoSimulation {
+            model_identifier: name,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: vars::n_inputs(M::vars()) > 0,
+            max_output_derivative_order: 1,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+        },
+        units,
+        log_categories: log::LOG_CATEGORIES.to_vec(),
+        default_experiment,
+        variables: vars::variables(M::vars(), &M::Config::default()),
     }
 }
 

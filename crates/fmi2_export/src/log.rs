@@ -71,6 +71,19 @@ pub const DISCARD: c_int = 2;
 pub const ERROR: c_int = 3;
 pub const FATAL: c_int = 4;
 
+impl CallbackFunctions {
+    /// No callbacks: nothing is logged (for running an instance from Rust).
+    pub fn none() -> CallbackFunctions {
+        CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        }
+    }
+}
+
 pub struct Logger {
     callbacks: CallbackFunctions,
     instance_name: CString,

@@ -9,7 +9,7 @@
 use fmi2_export::blob::{BlobError, Reader, Writer};
 use fmi2_export::instance::{Core, FmiError, Instance, Phase};
 use fmi2_export::log::{CallbackFunctions, Logger};
-use fmi2_export::{real_param, Model, ParamError, Ramp, Var, VarType};
+use fmi2_export::{real_param, Interface, Model, ParamError, Ramp, Var, VarType};
 use std::sync::LazyLock;
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -64,8 +64,10 @@ impl Model for Osc {
     fn vars() -> &'static [Var<Cfg, Snap>] {
         &VARS
     }
-    fn guid() -> &'static str {
-        "{00000000-0000-0000-0000-00000000feed}"
+    fn interface() -> &'static Interface {
+        static INTERFACE: LazyLock<Interface> =
+            LazyLock::new(|| Interface::new("{00000000-0000-0000-0000-00000000feed}".into()));
+        &INTERFACE
     }
     fn new(cfg: Cfg) -> Osc {
         Osc {
@@ -156,13 +158,7 @@ fn vr(name: &str) -> u32 {
 }
 
 fn instance() -> Instance<Osc> {
-    let silent = CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let silent = CallbackFunctions::none();
     Instance::new(Logger::new(silent, "osc", false))
 }
 

@@ -11,8 +11,8 @@
 
 use crate::{BumpSide, Kind, Road, RoadParams, MAX_HARMONICS};
 use fmi2_export::blob::{BlobError, Reader, Writer};
-use fmi2_export::{int_param, real_param, Model, ParamError, Var, VarType};
-use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
+use fmi2_export::{int_param, real_param, Interface, Model, ParamError, Var, VarType};
+use model_description::{DefaultExperiment, Fmu, Unit};
 use std::sync::{LazyLock, OnceLock};
 
 /// What the outputs read.
@@ -109,23 +109,11 @@ pub static VARS: LazyLock<Vec<Row>> = LazyLock::new(|| {
 
 /// The interface of Road.fmu, generated from [`VARS`].
 pub fn model_description() -> Fmu {
-    Fmu {
-        model_name: "Road",
-        description:
-            "Road profile under the four wheels of a car: the square wave of paper Eq. 10, \
-                      a 1-cos bump, or a seeded ISO 8608 random road, with the wheelbase delay",
-        author: "FullCar developers",
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: concat!("fullcar fmu_build ", env!("CARGO_PKG_VERSION")),
-        co_simulation: CoSimulation {
-            model_identifier: "Road",
-            can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 1,
-            can_get_and_set_fmu_state: true,
-            can_serialize_fmu_state: true,
-        },
-        units: vec![
+    fmi2_export::describe::<RoadFmu>(
+        "Road",
+        "Road profile under the four wheels of a car: the square wave of paper Eq. 10, \
+         a 1-cos bump, or a seeded ISO 8608 random road, with the wheelbase delay",
+        vec![
             Unit::si("s", 0, 0, 1, 0),
             Unit::si("Hz", 0, 0, -1, 0),
             Unit::si("m", 0, 1, 0, 0),
@@ -133,15 +121,13 @@ pub fn model_description() -> Fmu {
             Unit::si("1/m", 0, -1, 0, 0),
             Unit::deg(),
         ],
-        log_categories: fmi2_export::log::LOG_CATEGORIES.to_vec(),
-        default_experiment: DefaultExperiment {
+        DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,
             tolerance: 1e-6,
             step_size: 1e-3,
         },
-        variables: fmi2_export::vars::variables(&VARS, &RoadParams::default()),
-    }
+    )
 }
 
 /// Value reference of a Road variable by name.
@@ -167,9 +153,9 @@ impl Model for RoadFmu {
         &VARS
     }
 
-    fn guid() -> &'static str {
-        static GUID: OnceLock<String> = OnceLock::new();
-        GUID.get_or_init(|| model_description().guid())
+    fn interface() -> &'static Interface {
+        static INTERFACE: OnceLock<Interface> = OnceLock::new();
+        INTERFACE.get_or_init(|| Interface::new(model_description().guid()))
     }
 
     fn new(params: RoadParams) -> RoadFmu {
