@@ -299,12 +299,7 @@ fn get_as<M: Model, T: Copy>(
     call::<M>(c, func, allowed::GET, |h| {
         let vrs = slice(vr, nvr, "vr")?;
         let out = slice_mut(value, nvr, "value")?;
-        let mut buf = vec![0.0; nvr];
-        h.inst.get_values(ty, vrs, &mut buf)?;
-        for (o, v) in out.iter_mut().zip(buf) {
-            *o = conv(v);
-        }
-        Ok(())
+        h.inst.get_values_with(ty, vrs, |i, x| out[i] = conv(x))
     })
 }
 
@@ -319,11 +314,8 @@ fn set_as<M: Model, T: Copy>(
 ) -> Status {
     call::<M>(c, func, allowed::SET_REAL, |h| {
         let vrs = slice(vr, nvr, "vr")?;
-        let vals: Vec<f64> = slice(value, nvr, "value")?
-            .iter()
-            .map(|&v| conv(v))
-            .collect();
-        h.inst.set_values(ty, vrs, &vals)
+        let vals = slice(value, nvr, "value")?;
+        h.inst.set_values_with(ty, vrs, |i| conv(vals[i]))
     })
 }
 

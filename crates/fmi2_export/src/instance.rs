@@ -399,9 +399,20 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_values(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> FmiResult {
-        for (o, &vr) in out.iter_mut().zip(vrs) {
+        self.get_values_with(ty, vrs, |i, x| out[i] = x)
+    }
+
+    /// Hands value i of `vrs` to `put` (the C layer converts and stores it
+    /// in the master's array, with no buffer in between).
+    pub fn get_values_with(
+        &mut self,
+        ty: VarType,
+        vrs: &[u32],
+        mut put: impl FnMut(usize, f64),
+    ) -> FmiResult {
+        for (i, &vr) in vrs.iter().enumerate() {
             let v = Self::var(vr, ty)?;
-            *o = self.get(v)?;
+            let o = self.get(v)?;
             if !o.is_finite() {
                 // never a NaN or an infinity with fmi2OK
                 return Err(FmiError::Invalid(format!(
@@ -410,6 +421,7 @@ impl<M: Model> Instance<M> {
                     self.core.model.t()
                 )));
             }
+            put(i, o);
         }
         Ok(())
     }
@@ -463,14 +475,22 @@ impl<M: Model> Instance<M> {
 
     /// Sets all values or none: every value is checked before any is applied.
     pub fn set_values(&mut self, ty: VarType, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let mut rows = Vec::with_capacity(vrs.len());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::var(vr, ty)?;
-            self.check_set(v, value)?;
-            rows.push(v);
+        self.set_values_with(ty, &vrs[..values.len().min(vrs.len())], |i| values[i])
+    }
+
+    /// [`Instance::set_values`] with value i of `vrs` from `value` (the C
+    /// layer reads and converts it from the master's array, no buffer).
+    pub fn set_values_with(
+        &mut self,
+        ty: VarType,
+        vrs: &[u32],
+        value: impl Fn(usize) -> f64,
+    ) -> FmiResult {
+        for (i, &vr) in vrs.iter().enumerate() {
+            self.check_set(Self::var(vr, ty)?, value(i))?;
         }
-        for (v, &value) in rows.into_iter().zip(values) {
-            self.apply_set(v, value);
+        for (i, &vr) in vrs.iter().enumerate() {
+            self.apply_set(Self::var(vr, ty)?, value(i));
         }
         Ok(())
     }
