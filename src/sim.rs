@@ -5,7 +5,7 @@
 use crate::blob::{BlobError, Reader, Writer};
 use crate::model::{Car, CarParams, Forces, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
-use crate::solver::{rk4_step, Counters, Dopri5, Rhs, SolverError};
+use crate::solver::{pow_approx, rk4_step, Counters, Dopri5, Rhs, SolverError};
 use std::sync::Arc;
 
 /// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
@@ -204,7 +204,7 @@ const KINK_START: f64 = 0.011_287_238_931_706;
 /// tolerance with the controller's safety factor.
 fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
     if c > 0.0 {
-        (0.9 * tol * (1.0 + v.abs()) / (kappa * c)).powf(2.0 / 3.0)
+        pow_approx(0.9 * tol * (1.0 + v.abs()) / (kappa * c), 2.0 / 3.0)
     } else {
         f64::INFINITY
     }
@@ -274,7 +274,14 @@ impl KinkGrowth {
             .iter()
             .position(|&v| v <= bound)
             .unwrap_or(KINK_GROWTH_V.len() - 1);
-        d / 2f64.powf((k as f64 - 12.0) / 2.0)
+        // d / rho with rho = 2^(e/2): whole powers of two, and 1/sqrt 2 for odd e
+        let e = k as i32 - 12;
+        let r = d * 0.5f64.powi(e.div_euclid(2));
+        if e.rem_euclid(2) == 1 {
+            r * std::f64::consts::FRAC_1_SQRT_2
+        } else {
+            r
+        }
     }
 }
 
@@ -1477,13 +1484,22 @@ fn track_max_between(
     b: f64,
     x_b: &[f64; NY],
 ) {
+    let (sa, sb) = (ode.normalised(a), ode.normalised(b));
     for (k, &i) in MAX_INDEX.iter().enumerate() {
         let mut m = max[k].max(x_b[i].abs());
         let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
         if (v0 > 0.0) != (v1 > 0.0) {
-            let g = |t: f64| ode.dense_component(i + VEL, t);
-            let root = find_root(&g, a, b, v1 > 0.0);
-            m = m.max(ode.dense_component(i, root).abs());
+            // the velocity's dense output as a quartic in s; the extremum's
+            // value is flat in the root, so 1e-9 in s is far below round-off
+            // in the position
+            let c = ode.dense_poly(i + VEL);
+            let g = |s: f64| {
+                let v = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
+                let d = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
+                (v, d)
+            };
+            let root = newton_root(g, sa, sb, v1 > 0.0, 1e-9);
+            m = m.max(ode.dense_at_s(i, root).abs());
         }
         max[k] = m;
     }
@@ -1539,49 +1555,6 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
         r.push(c / q);
     }
     r
-}
-
-/// Root of g on [a, b] where g changes sign, `rising` if g goes from
-/// negative to positive. Illinois regula falsi, to round-off in t.
-fn find_root(g: &impl Fn(f64) -> f64, a: f64, b: f64, rising: bool) -> f64 {
-    let sgn = if rising { 1.0 } else { -1.0 };
-    let (mut lo, mut hi) = (a, b);
-    let (mut g_lo, mut g_hi) = (sgn * g(lo), sgn * g(hi));
-    if g_lo >= 0.0 {
-        return lo;
-    }
-    if g_hi <= 0.0 {
-        return hi;
-    }
-    let mut side = 0i32;
-    for _ in 0..100 {
-        let mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
-        let mid = if mid > lo && mid < hi {
-            mid
-        } else {
-            0.5 * (lo + hi)
-        };
-        let g_mid = sgn * g(mid);
-        if g_mid < 0.0 {
-            lo = mid;
-            g_lo = g_mid;
-            if side == -1 {
-                g_hi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = mid;
-            g_hi = g_mid;
-            if side == 1 {
-                g_lo *= 0.5;
-            }
-            side = 1;
-        }
-        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(1.0) {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
