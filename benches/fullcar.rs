@@ -2,7 +2,7 @@
 //! `out/work_precision.csv`; asserts nothing. Draw the diagram with
 //! `.venv/bin/python tools/plot_work_precision.py`.
 //!
-//! cargo bench --bench fullcar [-- quick]
+//! cargo bench --bench fullcar [-- quick | fmu]
 //!
 //! For the default run (square wave, sigma 1, alpha 0, beta 180, 20 s) it
 //! measures, per method and tolerance (or RK4 step): the wall time of one run
@@ -101,6 +101,11 @@ fn time_run(cfg: &Config, n: u64, reps: usize) -> (f64, Sim) {
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let reps = if quick { 3 } else { 9 };
+    if std::env::args().any(|a| a == "fmu") {
+        // the FMU-time table alone
+        fmu_time(reps.max(9));
+        return;
+    }
     rhs_cost();
     let reference = trajectory(
         &Config {

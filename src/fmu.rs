@@ -77,6 +77,10 @@ impl Model for Sim {
         Snapshot::of(self)
     }
 
+    fn refresh_snapshot(&self, s: &mut Snapshot) {
+        s.refresh(self);
+    }
+
     fn snapshot_is_finite(s: &Snapshot) -> bool {
         s.is_finite()
     }

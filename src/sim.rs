@@ -594,7 +594,8 @@ impl Sim {
     /// New inputs from the master at the current time; the solver keeps its
     /// step size, and its FSAL stage too if nothing changed.
     pub fn set_inputs(&mut self, inputs: Inputs) {
-        if inputs != self.inputs {
+        let same = |a: &[Ramp; 4], b: &[Ramp; 4]| a.iter().zip(b).all(|(x, y)| x.same_signal(y));
+        if !(same(&inputs.road, &self.inputs.road) && same(&inputs.f_act, &self.inputs.f_act)) {
             self.rewind();
             self.ode.invalidate_rhs();
             self.inputs_changed = true;
@@ -1559,7 +1560,43 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::{KINK_END, KINK_GROWTH_V, KINK_START};
+    use super::{Config, Inputs, Ramp, Sim, KINK_END, KINK_GROWTH_V, KINK_START};
+
+    /// A master that sets an unchanged constant input at every step (new
+    /// anchor time, same signal) changes neither the run nor its cost: the
+    /// solver keeps its look-ahead and its FSAL stage. A changed value does
+    /// restart it.
+    #[test]
+    fn unchanged_inputs_set_again_cost_nothing() {
+        let run = |reset: Option<f64>| {
+            let mut sim = Sim::new(Config::default());
+            sim.start(0.0).unwrap();
+            for k in 1..=2000 {
+                let t = (k - 1) as f64 * 1e-3;
+                if let Some(f) = reset {
+                    // f = 0: the same constant each time; else alternating
+                    let value = f * (k % 2) as f64;
+                    let f_act = [Ramp {
+                        value,
+                        slope: 0.0,
+                        t0: t,
+                    }; 4];
+                    sim.set_inputs(Inputs {
+                        f_act,
+                        ..sim.inputs
+                    });
+                }
+                sim.advance(k as f64 * 1e-3).unwrap();
+            }
+            (sim.x().to_vec(), sim.counters())
+        };
+        let (x_free, c_free) = run(None);
+        let (x_set, c_set) = run(Some(0.0));
+        assert_eq!(x_set, x_free);
+        assert_eq!(c_set, c_free);
+        let (_, c_new) = run(Some(1e-9));
+        assert!(c_new.nfev > c_free.nfev + 1000, "{c_new:?} vs {c_free:?}");
+    }
 
     /// DOPRI5's 5th-order weights and nodes (Hairer, Norsett, Wanner).
     const B: [f64; 7] = [

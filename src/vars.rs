@@ -100,6 +100,21 @@ impl Snapshot {
         }
     }
 
+    /// [`Snapshot::of`] into an existing snapshot: the car is shared again
+    /// only if it is another one (no reference-count traffic per step).
+    pub fn refresh(&mut self, sim: &Sim) {
+        self.t = sim.t();
+        self.x.copy_from_slice(sim.x());
+        self.road = sim.road_now();
+        self.f_act = sim.f_act();
+        self.stats = sim.stats();
+        self.counters = sim.counters();
+        if !self.car.as_ref().is_some_and(|c| Arc::ptr_eq(c, sim.car())) {
+            self.car = Some(Arc::clone(sim.car()));
+        }
+        self.derived = OnceCell::new();
+    }
+
     /// Forces and accelerations at the snapshot's state (computed once).
     pub fn derived(&self) -> &Derived {
         self.derived.get_or_init(|| {

@@ -138,6 +138,8 @@ pub struct Core<M: Model> {
     pub last_successful_time: f64,
     snapshot: M::Snapshot,
     dirty: bool,
+    /// `inputs` changed since the model was last given them
+    inputs_pending: bool,
 }
 
 impl<M: Model> Clone for Core<M> {
@@ -152,6 +154,7 @@ impl<M: Model> Clone for Core<M> {
             last_successful_time: self.last_successful_time,
             snapshot: self.snapshot.clone(),
             dirty: self.dirty,
+            inputs_pending: self.inputs_pending,
         }
     }
 }
@@ -168,6 +171,7 @@ impl<M: Model> Default for Core<M> {
             last_successful_time: 0.0,
             snapshot: M::Snapshot::default(),
             dirty: true,
+            inputs_pending: true,
         }
     }
 }
@@ -235,6 +239,7 @@ impl<M: Model> Core<M> {
             last_successful_time,
             snapshot: M::Snapshot::default(),
             dirty: true,
+            inputs_pending: true,
         })
     }
 }
@@ -335,6 +340,7 @@ impl<M: Model> Instance<M> {
         let t0 = self.core.start_time;
         self.core.model.start(t0)?;
         self.core.model.set_inputs(&self.core.inputs);
+        self.core.inputs_pending = false;
         self.core.t_comm = t0;
         self.core.last_successful_time = t0;
         self.core.mode = Phase::StepComplete;
@@ -366,16 +372,15 @@ impl<M: Model> Instance<M> {
     /// Outputs are computed once after a change, then served from the snapshot.
     fn snapshot(&mut self) -> FmiResult<&M::Snapshot> {
         if self.core.dirty {
-            let snap = if self.core.model.is_started() {
-                self.core.model.snapshot()
+            if self.core.model.is_started() {
+                self.core.model.refresh_snapshot(&mut self.core.snapshot);
             } else {
                 // initialization mode: outputs of the start values
                 let mut trial = self.core.model.clone();
                 trial.start(self.core.start_time)?;
                 trial.set_inputs(&self.core.inputs);
-                trial.snapshot()
-            };
-            self.core.snapshot = snap;
+                self.core.snapshot = trial.snapshot();
+            }
             self.core.dirty = false;
         }
         Ok(&self.core.snapshot)
@@ -466,7 +471,8 @@ impl<M: Model> Instance<M> {
                     value,
                     slope: 0.0,
                     t0: self.core.t_comm,
-                }
+                };
+                self.core.inputs_pending = true;
             }
             _ => unreachable!("check_set refuses the other kinds"),
         }
@@ -536,6 +542,7 @@ impl<M: Model> Instance<M> {
                 t0: t,
             };
         }
+        self.core.inputs_pending = true;
         self.core.dirty = true;
         Ok(())
     }
@@ -595,7 +602,12 @@ impl<M: Model> Instance<M> {
                 });
             }
         }
-        self.core.model.set_inputs(&self.core.inputs);
+        // the model keeps the inputs it was given: hand them over only when
+        // the master has set some since
+        if self.core.inputs_pending {
+            self.core.model.set_inputs(&self.core.inputs);
+            self.core.inputs_pending = false;
+        }
         self.core.dirty = true;
         match self.core.model.advance(t_end) {
             Ok(()) => {

@@ -86,6 +86,12 @@ pub trait Model: Clone + Sized + 'static {
     fn advance(&mut self, t_end: f64) -> Result<(), String>;
 
     fn snapshot(&self) -> Self::Snapshot;
+    /// Makes `s` the snapshot of now. The default builds a new one; a model
+    /// whose snapshot holds shared data can update it in place instead (the
+    /// glue refreshes after every step that outputs are read from).
+    fn refresh_snapshot(&self, s: &mut Self::Snapshot) {
+        *s = self.snapshot();
+    }
     /// Every value an output can show is finite.
     fn snapshot_is_finite(s: &Self::Snapshot) -> bool;
     /// Whether the run is still finite after a step (checked by every

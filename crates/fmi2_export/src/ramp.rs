@@ -42,6 +42,13 @@ impl Ramp {
         }
     }
 
+    /// The same signal for every t: a constant is the same whenever it was
+    /// set (a master that sets an unchanged input at each step changes
+    /// nothing).
+    pub fn same_signal(&self, o: &Ramp) -> bool {
+        self.value == o.value && self.slope == o.slope && (self.slope == 0.0 || self.t0 == o.t0)
+    }
+
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
         if self.slope == 0.0 {

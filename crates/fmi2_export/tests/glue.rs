@@ -34,6 +34,8 @@ struct Osc {
     x: f64,
     v: f64,
     u: Ramp,
+    /// how often the glue has handed the inputs over
+    handed: u32,
 }
 
 static VARS: LazyLock<Vec<Var<Cfg, Snap>>> = LazyLock::new(|| {
@@ -77,6 +79,7 @@ impl Model for Osc {
             x: 0.0,
             v: 0.0,
             u: Ramp::default(),
+            handed: 0,
         }
     }
     fn config(&self) -> &Cfg {
@@ -107,6 +110,7 @@ impl Model for Osc {
     }
     fn set_inputs(&mut self, inputs: &[Ramp]) {
         self.u = inputs[0];
+        self.handed += 1;
     }
     fn advance(&mut self, t_end: f64) -> Result<(), String> {
         // exact for a constant input over the step (the ramp's value at its start)
@@ -149,6 +153,7 @@ impl Model for Osc {
             x,
             v,
             u: Ramp::default(),
+            handed: 0,
         })
     }
 }
@@ -251,6 +256,29 @@ fn input_ramps_extrapolate_from_the_point_they_were_set() {
         .set_input_derivatives(&[vr("x")], &[1], &[1.0])
         .unwrap_err();
     assert!(e.to_string().contains("inputs"), "{e}");
+}
+
+/// An input set once drives every later step (the closed form of a
+/// constant forcing), and the model is handed the inputs only at the first
+/// doStep after a set, not at every doStep.
+#[test]
+fn an_input_holds_until_the_next_set() {
+    let (w, u) = (2.0, 0.8);
+    let mut i = started(w, 0.0);
+    assert_eq!(i.core.model.handed, 1, "at exit initialization");
+    i.set_values(VarType::Real, &[vr("u")], &[u]).unwrap();
+    let h = 0.01;
+    for k in 0..300 {
+        i.do_step(k as f64 * h, h).unwrap();
+    }
+    assert_eq!(i.core.model.handed, 2, "once after the set");
+    let t = 300.0 * h;
+    let c = u / (w * w);
+    assert!((get(&mut i, "x") - c * (1.0 - (w * t).cos())).abs() < 1e-12);
+    assert_eq!(get(&mut i, "u_applied"), u);
+    i.set_values(VarType::Real, &[vr("u")], &[u]).unwrap();
+    i.do_step(t, h).unwrap();
+    assert_eq!(i.core.model.handed, 3, "again after another set");
 }
 
 #[test]
