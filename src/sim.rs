@@ -1274,13 +1274,9 @@ impl Sim {
     ) -> Option<(f64, [bool; 4])> {
         let (r0, h) = ode.last_step();
         let mut roots = [f64::INFINITY; 4];
-        let mut poly = None;
         for j in 0..4 {
             if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let p: &DuPoly = poly.get_or_insert_with(|| DuPoly::new(ode));
-                // in the step's normalised time s, to round-off in t
-                let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
-                let s = newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol);
+                let s = self.reversal_root(ode, j);
                 let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
                 // a root at the very start or end of the step is where it
                 // should be already (a step there would be all round-off)
@@ -1294,6 +1290,18 @@ impl Sim {
         first
             .is_finite()
             .then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
+    }
+
+    /// The root of u-dot_j in the last step of `ode`, in its normalised time
+    /// s. Apart from the sign test that calls it (most steps have no root):
+    /// inlined, the dense polynomials it needs were computed on every step.
+    #[inline(never)]
+    fn reversal_root(&self, ode: &Dopri5<NY>, j: usize) -> f64 {
+        let (r0, h) = ode.last_step();
+        let p = DuPoly::new(ode);
+        // in the step's normalised time s, to round-off in t
+        let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
+        newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol)
     }
 
     /// Signs of u-dot_j at the end of the step. A corner that has just

@@ -380,17 +380,29 @@ impl<const N: usize> Dopri5<N> {
         }
         sys.rhs(t + h, y_new, k7);
         self.counters.nfev += 6;
-        let mut err: f64 = 0.0;
+        // the max norm in four running lanes, without branches (the loop
+        // vectorises); max is exact, so the order does not change the value
+        let mut e = [0.0; N];
+        for i in 0..N {
+            e[i] =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
+        let mut lanes = [0.0f64; 4];
         let mut finite = true;
         for i in 0..N {
             finite &= y_new[i].is_finite();
-            if self.err_weight[i] > 0.0 {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
-                err = err.max((e / sc).abs());
-            }
+            let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
+            let r = if self.err_weight[i] > 0.0 {
+                (e[i] / sc).abs()
+            } else {
+                0.0
+            };
+            let lane = &mut lanes[i % 4];
+            // a NaN ratio is passed over, as f64::max does (non-finite
+            // states are caught by `finite`)
+            *lane = if r > *lane { r } else { *lane };
         }
+        let err = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
         if finite && err.is_finite() {
             err
         } else {
