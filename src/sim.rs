@@ -347,8 +347,16 @@ pub struct Stats {
     pub a_z_s_rms: f64,
 }
 
-/// State index of each tracked maximum.
+/// State index of each tracked maximum: the first N_MAX states, in order
+/// (track_max_between relies on it).
 const MAX_INDEX: [usize; N_MAX] = [Z_S, PHI, THETA, Z_U, Z_U + 1, Z_U + 2, Z_U + 3];
+const _: () = {
+    let mut k = 0;
+    while k < N_MAX {
+        assert!(MAX_INDEX[k] == k);
+        k += 1;
+    }
+};
 
 /// A simulation run.
 #[derive(Debug, Clone, PartialEq)]
@@ -1493,9 +1501,18 @@ fn track_max_between(
     b: f64,
     x_b: &[f64; NY],
 ) {
+    // the tracked positions are the first N_MAX states (MAX_INDEX), their
+    // velocities VEL later: the values and the sign tests side by side
+    let mut turns = false;
+    for k in 0..N_MAX {
+        max[k] = max[k].max(x_b[k].abs());
+        turns |= (x_a[k + VEL] > 0.0) != (x_b[k + VEL] > 0.0);
+    }
+    if !turns {
+        return;
+    }
     let (sa, sb) = (ode.normalised(a), ode.normalised(b));
     for (k, &i) in MAX_INDEX.iter().enumerate() {
-        let mut m = max[k].max(x_b[i].abs());
         let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
         if (v0 > 0.0) != (v1 > 0.0) {
             // the velocity's dense output as a quartic in s; the extremum's
@@ -1508,9 +1525,8 @@ fn track_max_between(
                 (v, d)
             };
             let root = newton_root(g, sa, sb, v1 > 0.0, 1e-9);
-            m = m.max(ode.dense_at_s(i, root).abs());
+            max[k] = max[k].max(ode.dense_at_s(i, root).abs());
         }
-        max[k] = m;
     }
 }
 
