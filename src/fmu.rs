@@ -87,8 +87,7 @@ impl Model for Sim {
 
     /// The state and the statistics: what the outputs are computed from.
     fn is_finite(&self) -> bool {
-        let s = self.stats();
-        self.x().iter().chain(&s.max).all(|v| v.is_finite()) && s.a_z_s_rms.is_finite()
+        Sim::is_finite(self)
     }
 
     /// Positions and velocities: the state derivative (Eq. 5-7).

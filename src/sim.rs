@@ -382,9 +382,13 @@ pub struct Sim {
     h_post: f64,
     /// the last damper reversal stepped from, for the steps after it
     kink: KinkGrowth,
-    /// the current time and state, which the solver may have passed
+    /// the current time, which the solver may have passed: the state there
+    /// is read from the dense output when asked for (see [`Sim::state_now`])
     t_now: f64,
+    /// the state at t_now, when `x_now_valid` (kept when the solver is about
+    /// to step on from a point it passed, so that a failed step leaves it)
     x_now: [f64; NY],
+    x_now_valid: bool,
     /// road heights during the solver's last step
     road_seg: [f64; 4],
     /// statistics are taken up to this time
@@ -413,6 +417,7 @@ impl Sim {
             kink: KinkGrowth::NONE,
             t_now: 0.0,
             x_now: [0.0; NY],
+            x_now_valid: false,
             road_seg: [0.0; 4],
             tracked_to: 0.0,
             inputs_changed: false,
@@ -449,6 +454,7 @@ impl Sim {
         self.kink = KinkGrowth::NONE;
         self.t_now = t0;
         self.x_now = y;
+        self.x_now_valid = true;
         self.tracked_to = t0;
         self.inputs_changed = false;
         self.road_seg = self.solver_road();
@@ -488,7 +494,7 @@ impl Sim {
         w.f64(self.kink.c);
         w.f64(self.kink.h_ref);
         w.f64(self.t_now);
-        w.f64s(&self.x_now);
+        w.f64s(&self.state_now());
         w.f64s(&self.road_seg);
         w.f64(self.tracked_to);
         w.bool(self.inputs_changed);
@@ -533,6 +539,7 @@ impl Sim {
         };
         sim.t_now = r.f64()?;
         sim.x_now = r.f64s()?;
+        sim.x_now_valid = true;
         sim.road_seg = r.f64s()?;
         sim.tracked_to = r.f64()?;
         sim.inputs_changed = r.bool()?;
@@ -573,23 +580,79 @@ impl Sim {
         self.t_now
     }
 
-    /// Mechanical state at the current time (positions, then velocities).
-    pub fn x(&self) -> &[f64] {
-        &self.x_now[..NX]
+    /// The solver state at the current time: the step's end, or its dense
+    /// output when the solver has looked ahead (a communication point inside
+    /// a step costs nothing until something is read there).
+    fn state_now(&self) -> [f64; NY] {
+        if self.x_now_valid {
+            self.x_now
+        } else if self.ode.t == self.t_now {
+            self.ode.y
+        } else {
+            self.ode.dense(self.t_now)
+        }
     }
 
+    /// Mechanical state at the current time (positions, then velocities).
+    pub fn x(&self) -> [f64; NX] {
+        let y = self.state_now();
+        std::array::from_fn(|i| y[i])
+    }
+
+    /// The statistics up to the current time: those taken up to the last
+    /// step boundary, and the rest of the way from the dense output.
     pub fn stats(&self) -> Stats {
+        self.stats_with(&self.state_now())
+    }
+
+    /// The state and the statistics at the current time (one interpolation
+    /// for both, for output snapshots).
+    pub fn x_and_stats(&self) -> ([f64; NX], Stats) {
+        let y = self.state_now();
+        (std::array::from_fn(|i| y[i]), self.stats_with(&y))
+    }
+
+    /// [`Sim::stats`] with the state now, `y`, known.
+    fn stats_with(&self, y: &[f64; NY]) -> Stats {
         let span = self.t_now - self.cfg.stats_t_start;
         if !self.stats.open || span < 0.0 {
             return Stats::default();
         }
         let mut s = self.stats;
+        let (a, b) = (self.tracked_to, self.t_now);
+        let (t_old, h) = self.ode.last_step();
+        if b > a && h > 0.0 {
+            track_max_between(&mut s.max, &self.ode, a, &self.state_at(a, t_old), b, y);
+        }
         s.a_z_s_rms = if span > 0.0 {
-            (self.x_now[Q] / span).max(0.0).sqrt()
+            (y[Q] / span).max(0.0).sqrt()
         } else {
             0.0
         };
         s
+    }
+
+    /// The state at `a` within the solver's last step, which starts at `t_old`.
+    fn state_at(&self, a: f64, t_old: f64) -> [f64; NY] {
+        if a == t_old {
+            *self.ode.step_start_state()
+        } else if a == self.ode.t {
+            self.ode.y
+        } else {
+            self.ode.dense(a)
+        }
+    }
+
+    /// Whether the run is finite: the solver's state and the statistics
+    /// taken so far (the rest comes from the dense output of an accepted, so
+    /// finite, step).
+    pub fn is_finite(&self) -> bool {
+        self.ode
+            .y
+            .iter()
+            .chain(&self.stats.max)
+            .all(|v| v.is_finite())
+            && (!self.x_now_valid || self.x_now.iter().all(|v| v.is_finite()))
     }
 
     pub fn counters(&self) -> Counters {
@@ -638,8 +701,9 @@ impl Sim {
     pub fn forces(&self) -> (Forces, [f64; NX]) {
         let (road, f_act) = (self.road_now(), self.f_act_now());
         let mut dx = [0.0; NX];
-        self.car.rhs(self.x(), &road, &f_act, &mut dx);
-        (self.car.forces(self.x(), &road, &f_act), dx)
+        let x = self.x();
+        self.car.rhs(&x, &road, &f_act, &mut dx);
+        (self.car.forces(&x, &road, &f_act), dx)
     }
 
     /// The right-hand side for the current smooth stretch. Takes the fields
@@ -710,6 +774,8 @@ impl Sim {
         }
         self.ode.y[Q] = 0.0;
         self.ode.invalidate_rhs();
+        // nothing before the window counts
+        self.tracked_to = self.ode.t;
     }
 
     /// The next time the right-hand side changes on its own: a road edge or
@@ -732,7 +798,8 @@ impl Sim {
     /// start and damper reversals) and a communication point inside a step is
     /// read from the dense output: a master's 1 ms grid then costs no extra
     /// steps. Otherwise the solver lands on `t_end`. Statistics are taken
-    /// exactly up to `t_end` either way.
+    /// exactly up to `t_end` either way: up to the last step boundary here,
+    /// the rest when they are read ([`Sim::stats`]).
     pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
         if t_end <= self.t_now {
             return Ok(());
@@ -746,16 +813,17 @@ impl Sim {
         let budget = max_steps(t_end - self.t_now);
         loop {
             if self.ode.t >= t_end {
-                // the state at t_end serves the statistics and the outputs
-                let x_end = if self.ode.t == t_end {
-                    self.ode.y
-                } else {
-                    self.ode.dense(t_end)
-                };
-                self.track_to_state(t_end, &x_end);
+                // t_end is inside the last step (or its end): the state and
+                // the rest of the statistics are read there when asked for
                 self.t_now = t_end;
-                self.x_now = x_end;
+                self.x_now_valid = false;
                 return Ok(());
+            }
+            if !self.x_now_valid && self.ode.t > self.t_now {
+                // the step about to be taken replaces the dense output that
+                // holds the current state: keep it, in case the step fails
+                self.x_now = self.state_now();
+                self.x_now_valid = true;
             }
             self.track_to(self.ode.t);
             steps += 1;
@@ -772,7 +840,9 @@ impl Sim {
                 Method::Dopri5 => self.dopri_step(limit, t_end)?,
                 Method::Rk4 => self.rk4_step(limit)?,
             }
-            self.track_to(self.ode.t.min(t_end));
+            if self.ode.t <= t_end {
+                self.track_to(self.ode.t);
+            }
             if self.ode.t >= brk {
                 self.cross_break(brk);
             }
@@ -798,15 +868,7 @@ impl Sim {
         if b > a {
             let (t_old, h) = self.ode.last_step();
             if self.stats.open && h > 0.0 {
-                // the state at a: the current point's, the step's start, or
-                // the dense output's
-                let x_a = if a == self.t_now {
-                    self.x_now
-                } else if a == t_old {
-                    *self.ode.step_start_state()
-                } else {
-                    self.ode.dense(a)
-                };
+                let x_a = self.state_at(a, t_old);
                 track_max_between(&mut self.stats.max, &self.ode, a, &x_a, b, x_b);
             }
             self.tracked_to = b;
@@ -828,7 +890,12 @@ impl Sim {
             return;
         }
         let t = self.t_now;
-        self.ode.reset(t, self.x_now);
+        // the statistics up to now, then the solver back here
+        let x = self.state_now();
+        self.track_to_state(t, &x);
+        self.ode.reset(t, x);
+        self.x_now = x;
+        self.x_now_valid = true;
         self.tracked_to = t;
         if self.edges.is_some() {
             self.edges = Some(EdgeTracker::new(&self.cfg.wave, t));

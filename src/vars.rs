@@ -86,14 +86,13 @@ impl Snapshot {
     }
 
     pub fn of(sim: &Sim) -> Snapshot {
-        let mut x = [0.0; NX];
-        x.copy_from_slice(sim.x());
+        let (x, stats) = sim.x_and_stats();
         Snapshot {
             t: sim.t(),
             x,
             road: sim.road_now(),
             f_act: sim.f_act(),
-            stats: sim.stats(),
+            stats,
             counters: sim.counters(),
             car: Some(Arc::clone(sim.car())),
             derived: OnceCell::new(),
@@ -104,10 +103,9 @@ impl Snapshot {
     /// only if it is another one (no reference-count traffic per step).
     pub fn refresh(&mut self, sim: &Sim) {
         self.t = sim.t();
-        self.x.copy_from_slice(sim.x());
+        (self.x, self.stats) = sim.x_and_stats();
         self.road = sim.road_now();
         self.f_act = sim.f_act();
-        self.stats = sim.stats();
         self.counters = sim.counters();
         if !self.car.as_ref().is_some_and(|c| Arc::ptr_eq(c, sim.car())) {
             self.car = Some(Arc::clone(sim.car()));

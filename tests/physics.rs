@@ -22,7 +22,7 @@ fn started(cfg: Config) -> Sim {
 }
 
 fn state(sim: &Sim) -> [f64; NX] {
-    sim.x().try_into().expect("14 states")
+    sim.x()
 }
 
 /// States at the given communication points (after `inputs` are set at t = 0).
