@@ -647,12 +647,9 @@ impl Sim {
     /// taken so far (the rest comes from the dense output of an accepted, so
     /// finite, step).
     pub fn is_finite(&self) -> bool {
-        self.ode
-            .y
-            .iter()
-            .chain(&self.stats.max)
-            .all(|v| v.is_finite())
-            && (!self.x_now_valid || self.x_now.iter().all(|v| v.is_finite()))
+        all_finite(&self.ode.y)
+            & all_finite(&self.stats.max)
+            & (!self.x_now_valid || all_finite(&self.x_now))
     }
 
     pub fn counters(&self) -> Counters {
@@ -1451,6 +1448,18 @@ impl Sim {
             self.stats.max[k] = m;
         }
     }
+}
+
+/// Whether every value is finite: x * 0 is 0 for a finite x and NaN
+/// otherwise, summed in two lanes without an early exit (the loop
+/// vectorises).
+#[inline]
+fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
+    let mut lanes = [0.0f64; 2];
+    for (i, x) in v.iter().enumerate() {
+        lanes[i % 2] += x * 0.0;
+    }
+    lanes[0] + lanes[1] == 0.0
 }
 
 /// Maxima over the last step of `ode` (in its own independent variable):

@@ -484,7 +484,15 @@ impl<const N: usize> Dopri5<N> {
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
         let s = self.normalised(t);
-        std::array::from_fn(|i| self.dense_at_s(i, s))
+        let s1 = 1.0 - s;
+        let [c0, c1, c2, c3, c4] = &self.cont;
+        // dense_at_s for every component, as one loop over the arrays (it
+        // vectorises)
+        let mut y = [0.0; N];
+        for i in 0..N {
+            y[i] = c0[i] + s * (c1[i] + s1 * (c2[i] + s * (c3[i] + s1 * c4[i])));
+        }
+        y
     }
 
     /// Rolls the last accepted step back to its start (to redo it shorter,
