@@ -1060,25 +1060,34 @@ impl Sim {
             self.ode.dense_poly(THETA + VEL),
             self.ode.dense_poly(PHI + VEL),
         );
+        let pu = self.ode.dense_poly4(Z_U + VEL);
+        // the four corners side by side (the loops vectorise): coefficient
+        // k of corner j; value and slope at the step's end, value at the end
+        // of the extrapolation
+        let (w_th, w_ph): ([f64; 4], [f64; 4]) = (w.map(|v| v[0]), w.map(|v| v[1]));
+        let c: [[f64; 4]; 5] = std::array::from_fn(|k| {
+            std::array::from_fn(|j| pz[k] + w_th[j] * pth[k] + w_ph[j] * pph[k] - pu[k][j])
+        });
         let tol = self.cfg.tolerance * TOL_SAFETY;
         // closer than a sliver of the next step: on it already
         let sliver = 1e-9 * h + 4e-12 * (1.0 + t.abs());
         // an extrapolation much beyond the step says little
         let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
+        let mut du_1 = [0.0; 4];
+        let mut slope_1 = [0.0; 4];
+        let mut du_end = [0.0; 4];
+        for j in 0..4 {
+            du_1[j] = c[0][j] + (c[1][j] + (c[2][j] + (c[3][j] + c[4][j])));
+            slope_1[j] = c[1][j] + (2.0 * c[2][j] + (3.0 * c[3][j] + 4.0 * c[4][j]));
+            du_end[j] = c[0][j]
+                + s_end * (c[1][j] + s_end * (c[2][j] + s_end * (c[3][j] + s_end * c[4][j])));
+        }
         let mut best: Option<(f64, bool)> = None;
         for j in 0..4 {
             if self.du_skip[j] {
                 continue;
             }
-            let pu = self.ode.dense_poly(Z_U + j + VEL);
-            let c: [f64; 5] =
-                std::array::from_fn(|k| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[k]);
-            let g = |s: f64| {
-                let v = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));
-                let d = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * 4.0 * c[4]));
-                (v, d)
-            };
-            let (du, slope) = g(1.0);
+            let (du, slope) = (du_1[j], slope_1[j]);
             // the Newton distance in t
             let dt = -du / slope * h_old;
             if (0.0..=sliver).contains(&dt) {
@@ -1088,9 +1097,15 @@ impl Sim {
             let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
                 t + dt
             } else {
-                if (g(s_end).0 >= 0.0) == self.du_sign[j] {
+                if (du_end[j] >= 0.0) == self.du_sign[j] {
                     continue;
                 }
+                let cj: [f64; 5] = std::array::from_fn(|k| c[k][j]);
+                let g = |s: f64| {
+                    let v = cj[0] + s * (cj[1] + s * (cj[2] + s * (cj[3] + s * cj[4])));
+                    let d = cj[1] + s * (2.0 * cj[2] + s * (3.0 * cj[3] + s * 4.0 * cj[4]));
+                    (v, d)
+                };
                 let s_tol = 4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old;
                 t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
             };

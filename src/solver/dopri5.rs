@@ -481,6 +481,22 @@ impl<const N: usize> Dopri5<N> {
         ]
     }
 
+    /// [`Dopri5::dense_poly`] of the four components `i0..i0 + 4` side by
+    /// side: `[k][j]` is the coefficient of s^k of component i0 + j.
+    #[inline]
+    pub fn dense_poly4(&self, i0: usize) -> [[f64; 4]; 5] {
+        let c = &self.cont;
+        let at = |m: usize| -> [f64; 4] { std::array::from_fn(|j| c[m][i0 + j]) };
+        let (c0, c1, c2, c3, c4) = (at(0), at(1), at(2), at(3), at(4));
+        [
+            c0,
+            std::array::from_fn(|j| c1[j] + c2[j]),
+            std::array::from_fn(|j| c3[j] + c4[j] - c2[j]),
+            std::array::from_fn(|j| -(c3[j] + 2.0 * c4[j])),
+            c4,
+        ]
+    }
+
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
         let s = self.normalised(t);
