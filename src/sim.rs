@@ -285,6 +285,47 @@ impl KinkGrowth {
     }
 }
 
+/// The quadrature error of DOPRI5's 5th-order weights on (rho + 1 - s)^(1/2),
+/// s in [0, 1]: a step of size H that ends rho H before a kink errs by C
+/// H^1.5 T_pre(rho) (C: the square-root term's strength). T_pre(0) =
+/// KINK_END.
+fn kink_error_before(rho: f64) -> f64 {
+    const B: [f64; 6] = [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ];
+    const C: [f64; 6] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0];
+    let exact = 2.0 / 3.0 * ((1.0 + rho) * (1.0 + rho).sqrt() - rho * rho.sqrt());
+    let quad: f64 = B
+        .iter()
+        .zip(&C)
+        .map(|(b, c)| b * (rho + 1.0 - c).sqrt())
+        .sum();
+    (exact - quad).abs()
+}
+
+/// The distance before a kink at which a step from distance `span` should
+/// end: the smallest gap d = rho H (rho on a grid, H = span / (1 + rho))
+/// whose step's kink error c H^1.5 T_pre(rho) takes no more than
+/// KINK_GROWTH_SHARE of the error allowed (`c`: the strength over the error
+/// allowed, as in [`KinkGrowth`]). A step that ends closer is rejected by the
+/// embedded estimate, which sees part of that error, or, worse, accepted.
+fn approach_gap(c: f64, span: f64) -> f64 {
+    const RHO: [f64; 10] = [0.03, 0.06, 0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.1, 1.6];
+    for rho in RHO {
+        let h = span / (1.0 + rho);
+        if c * h * h.sqrt() * kink_error_before(rho) <= KINK_GROWTH_SHARE {
+            return rho * h;
+        }
+    }
+    let rho = RHO[RHO.len() - 1];
+    rho * span / (1.0 + rho)
+}
+
 /// [`kink_step`] for a step that starts `miss` before the kink: the h with
 /// c (KINK_START h^1.5 + b1 miss^(1/2) h) = the error allowed (Newton's
 /// method from the h for miss = 0, from above: the left side is convex).
@@ -950,7 +991,9 @@ impl Sim {
             if let Some((t_aim, on_kink)) = aim {
                 // within a sliver of the point the step would end on anyway:
                 // end there, the next step finds the reversal under its feet
-                let stop = limit.min(t_end);
+                // (with look-ahead a communication point on the way does not
+                // stop the step: it is read from the dense output)
+                let stop = limit;
                 let sliver = 1e-9 * h_proposal + 4e-12 * (1.0 + stop.abs());
                 if t_aim < stop - sliver {
                     limit = t_aim;
@@ -1112,7 +1155,11 @@ impl Sim {
             let strength = self.car.reversal_strength(j, slope / h_old);
             let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
             let aim = if t_root - t > 1.5 * h_last {
-                (t_root - h_last, false)
+                // the step towards the kink ends where the kink's error over
+                // it fits, and at least the last step's length before it
+                let sc = 0.9 * tol * (1.0 + x[Z_U + j + VEL].abs());
+                let d = approach_gap(strength / sc, t_root - t).max(h_last);
+                (t_root - d, false)
             } else {
                 (t_root, true)
             };
@@ -1675,7 +1722,10 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::{Config, Inputs, Ramp, Sim, KINK_END, KINK_GROWTH_V, KINK_START};
+    use super::{
+        approach_gap, kink_error_before, Config, Inputs, Ramp, Sim, KINK_END, KINK_GROWTH_SHARE,
+        KINK_GROWTH_V, KINK_START,
+    };
 
     /// A master that sets an unchanged constant input at every step (new
     /// anchor time, same signal) changes neither the run nor its cost: the
@@ -1749,6 +1799,37 @@ mod tests {
             let rho = 2f64.powf((k as f64 - 12.0) / 2.0);
             let want = t(rho) / rho.powf(1.5);
             assert!((v / want - 1.0).abs() < 1e-8, "k {k}: {v} vs {want}");
+        }
+        // before a kink: T_pre(0) is the constant of a step ending on it, and
+        // the error falls as the step ends farther away (monotonely over the
+        // grid approach_gap uses)
+        assert!((kink_error_before(0.0) / KINK_END - 1.0).abs() < 1e-12);
+        let mut last = f64::INFINITY;
+        for k in 0..22 {
+            let rho = 0.01 * 1.25f64.powi(k);
+            let e = kink_error_before(rho);
+            assert!(e < last, "rho {rho}: {e} !< {last}");
+            last = e;
+        }
+    }
+
+    /// The step towards a kink ends where its kink error fits the share, and
+    /// a weaker kink or a shorter way lets it end closer.
+    #[test]
+    fn approach_steps_fit_their_kink_error() {
+        for c in [1e3, 1e5, 1e7] {
+            for span in [1e-4, 1e-3, 1e-2] {
+                let d = approach_gap(c, span);
+                let h = span - d;
+                let rho = d / h;
+                assert!(d > 0.0 && d < span, "c {c} span {span}: gap {d}");
+                let err = c * h.powf(1.5) * kink_error_before(rho);
+                assert!(
+                    err <= KINK_GROWTH_SHARE * (1.0 + 1e-12) || rho >= 1.6 - 1e-12,
+                    "{err}"
+                );
+                assert!(approach_gap(c / 10.0, span) <= d);
+            }
         }
     }
 }
