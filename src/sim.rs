@@ -360,18 +360,22 @@ struct Plant<'a> {
     f_act: [Ramp; 4],
     /// some input has a slope: evaluate the ramps at t
     ramps: bool,
+    /// the inputs' values, when none has a slope
+    road_value: [f64; 4],
+    f_act_value: [f64; 4],
     quadrature: bool,
 }
 
 impl Rhs<NY> for Plant<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
-        let (road, f_act) = if self.ramps {
-            (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)))
+        if self.ramps {
+            let (road, f_act) = (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)));
+            self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
         } else {
-            (self.road.map(|r| r.value), self.f_act.map(|r| r.value))
-        };
-        self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
+            self.car
+                .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX]);
+        }
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
         dy[PAD] = 0.0;
@@ -763,6 +767,8 @@ impl Sim {
             road,
             f_act: inputs.f_act,
             ramps,
+            road_value: road.map(|r| r.value),
+            f_act_value: inputs.f_act.map(|r| r.value),
             quadrature,
         }
     }
