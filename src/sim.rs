@@ -688,13 +688,12 @@ impl Sim {
         }
     }
 
-    /// Whether the run is finite: the solver's state and the statistics
-    /// taken so far (the rest comes from the dense output of an accepted, so
-    /// finite, step).
+    /// Whether the run is finite: the solver's state. Everything else
+    /// follows from it: the state now and the statistics come from the
+    /// dense output of accepted steps, whose stages are finite (a trial with
+    /// a non-finite stage counts as rejected), and maxima of finite values.
     pub fn is_finite(&self) -> bool {
         all_finite(&self.ode.y)
-            & all_finite(&self.stats.max)
-            & (!self.x_now_valid || all_finite(&self.x_now))
     }
 
     pub fn counters(&self) -> Counters {

@@ -403,6 +403,14 @@ impl<const N: usize> Dopri5<N> {
             *lane = if r > *lane { r } else { *lane };
         }
         let err = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
+        // every stage but k2 enters the estimate with a nonzero weight, in
+        // every component (k2 feeds the later stages): a non-finite stage
+        // makes the sum non-finite, and the trial is refused
+        let mut sums = [0.0; 2];
+        for (i, v) in e.iter().enumerate() {
+            sums[i % 2] += v;
+        }
+        finite &= (sums[0] + sums[1]).is_finite();
         if finite && err.is_finite() {
             err
         } else {
