@@ -1041,9 +1041,12 @@ impl Sim {
             if let Some((t_root, corners)) = reversal {
                 let (_, h_tentative) = self.ode.last_step();
                 self.ode.undo_last_step();
-                if t_root > t_end {
+                if t_root > t_end && self.cfg.sqrt_substitution {
                     // past the communication point: stop there first, and
-                    // meet the reversal in the next call
+                    // meet the reversal in the next call (the r-steps end
+                    // their stretch on the communication point; in t, the
+                    // step is redone to end on the reversal below and the
+                    // point read from its dense output)
                     self.ode.h = t_end - t0;
                     self.solver_step(t_end)?;
                     self.car.deflection_rates(&self.ode.y[..NX], &mut du);

@@ -111,3 +111,29 @@ fn rk4_converges_at_fourth_order() {
         "RK4 error ~ h^{p:.2}, expected h^4"
     );
 }
+
+/// Issue 3 item 1 and 4: a master's grid of communication points costs the
+/// solver nothing. With the square-wave road, 20 000 doSteps of 1 ms and one
+/// doStep of 20 s are the same solver run (the same steps, rejections and
+/// right-hand-side evaluations), so the final state and the statistics are
+/// the same to the last bit, at both tolerances of the speed targets.
+#[test]
+fn communication_grid_changes_neither_work_nor_result() {
+    for tol in [1e-6, 1e-8] {
+        let cfg = Config {
+            tolerance: tol,
+            ..Config::default()
+        };
+        let mut one = Sim::new(cfg.clone());
+        one.start(0.0).expect("valid configuration");
+        one.advance(20.0).expect("run completes");
+        let mut grid = Sim::new(cfg);
+        grid.start(0.0).expect("valid configuration");
+        for k in 1..=20_000 {
+            grid.advance(k as f64 * 1e-3).expect("run completes");
+        }
+        assert_eq!(grid.counters(), one.counters(), "tol {tol}");
+        assert_eq!(grid.x(), one.x(), "tol {tol}");
+        assert_eq!(grid.stats(), one.stats(), "tol {tol}");
+    }
+}
