@@ -290,19 +290,11 @@ impl KinkGrowth {
 /// H^1.5 T_pre(rho) (C: the square-root term's strength). T_pre(0) =
 /// KINK_END.
 fn kink_error_before(rho: f64) -> f64 {
-    const B: [f64; 6] = [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ];
-    const C: [f64; 6] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0];
+    use crate::solver::{NODES, WEIGHTS};
     let exact = 2.0 / 3.0 * ((1.0 + rho) * (1.0 + rho).sqrt() - rho * rho.sqrt());
-    let quad: f64 = B
+    let quad: f64 = WEIGHTS
         .iter()
-        .zip(&C)
+        .zip(&NODES)
         .map(|(b, c)| b * (rho + 1.0 - c).sqrt())
         .sum();
     (exact - quad).abs()
@@ -1772,16 +1764,8 @@ mod tests {
     }
 
     /// DOPRI5's 5th-order weights and nodes (Hairer, Norsett, Wanner).
-    const B: [f64; 7] = [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ];
-    const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+    const B: [f64; 7] = crate::solver::WEIGHTS;
+    const C: [f64; 7] = crate::solver::NODES;
 
     /// Quadrature error of the weights on (rho + s)^(1/2), s in [0, 1].
     fn t(rho: f64) -> f64 {

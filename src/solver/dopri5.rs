@@ -34,6 +34,11 @@ const A73: f64 = 500.0 / 1113.0;
 const A74: f64 = 125.0 / 192.0;
 const A75: f64 = -2187.0 / 6784.0;
 const A76: f64 = 11.0 / 84.0;
+/// The 5th-order weights b_i and nodes c_i of the seven stages (k7, the
+/// FSAL stage, has weight 0): what the error laws at a damper reversal are
+/// derived from.
+pub const WEIGHTS: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
+pub const NODES: [f64; 7] = [0.0, C2, C3, C4, C5, 1.0, 1.0];
 // Error coefficients: 5th- minus 4th-order weights.
 const E1: f64 = 71.0 / 57600.0;
 const E3: f64 = -71.0 / 16695.0;
