@@ -835,17 +835,33 @@ impl Sim {
     /// steps. Otherwise the solver lands on `t_end`. Statistics are taken
     /// exactly up to `t_end` either way: up to the last step boundary here,
     /// the rest when they are read ([`Sim::stats`]).
+    #[inline]
     pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
         if t_end <= self.t_now {
             return Ok(());
         }
+        if self.ode.t >= t_end {
+            // inside the solver's last step already (a fine grid, mostly):
+            // nothing to integrate, nothing to compute until a read
+            self.inputs_changed = false;
+            self.t_now = t_end;
+            self.x_now_valid = false;
+            return Ok(());
+        }
+        self.advance_steps(t_end)
+    }
+
+    /// [`Sim::advance`] when the solver has to step.
+    #[inline(never)]
+    fn advance_steps(&mut self, t_end: f64) -> Result<(), SimError> {
         let look_ahead = self.cfg.look_ahead
             && self.cfg.method() == Method::Dopri5
             && self.edges.is_some()
             && !self.inputs_changed;
         self.inputs_changed = false;
         let mut steps = 0u64;
-        let budget = max_steps(t_end - self.t_now);
+        // set at the first step (most calls on a fine grid take none)
+        let mut budget = 0;
         loop {
             if self.ode.t >= t_end {
                 // t_end is inside the last step (or its end): the state and
@@ -862,6 +878,9 @@ impl Sim {
             }
             self.track_to(self.ode.t);
             steps += 1;
+            if steps == 1 {
+                budget = max_steps(t_end - self.t_now);
+            }
             if steps > budget {
                 return Err(SimError::TooManySteps {
                     t: self.ode.t,
