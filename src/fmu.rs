@@ -3,7 +3,6 @@
 //! FMI layer sees of the car, and all the car sees of FMI.
 
 use crate::blob::{BlobError, Reader, Writer};
-use crate::model::NX;
 use crate::road::Ramp;
 use crate::sim::{Config, Inputs, Sim};
 use crate::vars::{Snapshot, STATE_NAMES, VARS};
@@ -94,7 +93,6 @@ impl Model for Sim {
     fn output_derivative(s: &Snapshot, vr: usize) -> Option<f64> {
         let name = VARS.get(vr)?.name;
         let i = STATE_NAMES.iter().position(|&n| n == name)?;
-        debug_assert!(i < NX);
         Some(s.derived().dx[i])
     }
 

@@ -86,17 +86,9 @@ impl Snapshot {
     }
 
     pub fn of(sim: &Sim) -> Snapshot {
-        let (x, stats) = sim.x_and_stats();
-        Snapshot {
-            t: sim.t(),
-            x,
-            road: sim.road_now(),
-            f_act: sim.f_act(),
-            stats,
-            counters: sim.counters(),
-            car: Some(Arc::clone(sim.car())),
-            derived: OnceCell::new(),
-        }
+        let mut s = Snapshot::default();
+        s.refresh(sim);
+        s
     }
 
     /// [`Snapshot::of`] into an existing snapshot: the car is shared again

@@ -385,29 +385,22 @@ impl<const N: usize> Dopri5<N> {
         }
         sys.rhs(t + h, y_new, k7);
         self.counters.nfev += 6;
-        // the max norm in four running lanes, without branches (the loop
-        // vectorises); max is exact, so the order does not change the value
+        // the error estimate in a loop of its own (it vectorises; inside the
+        // norm's loop it did not)
         let mut e = [0.0; N];
         for i in 0..N {
             e[i] =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
-        let mut lanes = [0.0f64; 4];
+        let mut err: f64 = 0.0;
         let mut finite = true;
         for i in 0..N {
             finite &= y_new[i].is_finite();
-            let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
-            let r = if self.err_weight[i] > 0.0 {
-                (e[i] / sc).abs()
-            } else {
-                0.0
-            };
-            let lane = &mut lanes[i % 4];
-            // a NaN ratio is passed over, as f64::max does (non-finite
-            // states are caught by `finite`)
-            *lane = if r > *lane { r } else { *lane };
+            if self.err_weight[i] > 0.0 {
+                let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
+                err = err.max((e[i] / sc).abs());
+            }
         }
-        let err = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
         // every stage but k2 enters the estimate with a nonzero weight, in
         // every component (k2 feeds the later stages): a non-finite stage
         // makes the sum non-finite, and the trial is refused
@@ -494,34 +487,10 @@ impl<const N: usize> Dopri5<N> {
         ]
     }
 
-    /// [`Dopri5::dense_poly`] of the four components `i0..i0 + 4` side by
-    /// side: `[k][j]` is the coefficient of s^k of component i0 + j.
-    #[inline]
-    pub fn dense_poly4(&self, i0: usize) -> [[f64; 4]; 5] {
-        let c = &self.cont;
-        let at = |m: usize| -> [f64; 4] { std::array::from_fn(|j| c[m][i0 + j]) };
-        let (c0, c1, c2, c3, c4) = (at(0), at(1), at(2), at(3), at(4));
-        [
-            c0,
-            std::array::from_fn(|j| c1[j] + c2[j]),
-            std::array::from_fn(|j| c3[j] + c4[j] - c2[j]),
-            std::array::from_fn(|j| -(c3[j] + 2.0 * c4[j])),
-            c4,
-        ]
-    }
-
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
         let s = self.normalised(t);
-        let s1 = 1.0 - s;
-        let [c0, c1, c2, c3, c4] = &self.cont;
-        // dense_at_s for every component, as one loop over the arrays (it
-        // vectorises)
-        let mut y = [0.0; N];
-        for i in 0..N {
-            y[i] = c0[i] + s * (c1[i] + s1 * (c2[i] + s * (c3[i] + s1 * c4[i])));
-        }
-        y
+        std::array::from_fn(|i| self.dense_at_s(i, s))
     }
 
     /// Rolls the last accepted step back to its start (to redo it shorter,

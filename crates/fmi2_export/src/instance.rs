@@ -126,6 +126,7 @@ impl From<ParamError> for FmiError {
 }
 
 /// The part of an instance that an FMU state saves and restores.
+#[derive(Clone)]
 pub struct Core<M: Model> {
     pub mode: Phase,
     pub model: M,
@@ -140,23 +141,6 @@ pub struct Core<M: Model> {
     dirty: bool,
     /// `inputs` changed since the model was last given them
     inputs_pending: bool,
-}
-
-impl<M: Model> Clone for Core<M> {
-    fn clone(&self) -> Self {
-        Core {
-            mode: self.mode,
-            model: self.model.clone(),
-            inputs: self.inputs.clone(),
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            t_comm: self.t_comm,
-            last_successful_time: self.last_successful_time,
-            snapshot: self.snapshot.clone(),
-            dirty: self.dirty,
-            inputs_pending: self.inputs_pending,
-        }
-    }
 }
 
 impl<M: Model> Default for Core<M> {
@@ -553,7 +537,7 @@ impl<M: Model> Instance<M> {
         orders: &[i32],
         out: &mut [f64],
     ) -> FmiResult {
-        let snap = self.snapshot()?.clone();
+        let snap = self.snapshot()?;
         for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let v = Self::var(vr, VarType::Real)?;
             if v.causality != Causality::Output {
@@ -566,7 +550,7 @@ impl<M: Model> Instance<M> {
                     rule: "only order 1 is provided (maxOutputDerivativeOrder = 1)".into(),
                 });
             }
-            *o = M::output_derivative(&snap, vr as usize).ok_or_else(|| {
+            *o = M::output_derivative(snap, vr as usize).ok_or_else(|| {
                 FmiError::Invalid(format!(
                     "the derivative of {} is not known to the model",
                     v.name
