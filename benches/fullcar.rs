@@ -103,7 +103,7 @@ fn main() {
     let reps = if quick { 3 } else { 9 };
     if std::env::args().any(|a| a == "fmu") {
         // the FMU-time table alone
-        fmu_time(reps.max(9));
+        fmu_time(9);
         return;
     }
     rhs_cost();
@@ -213,12 +213,11 @@ fn fmu_time(reps: usize) {
     use fmi2_export::log::{CallbackFunctions, Logger};
     use fmi2_export::VarType;
     let silent = CallbackFunctions::none();
-    let positions: Vec<u32> = [
-        "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr",
-    ]
-    .iter()
-    .map(|n| fullcar::vars::vr(n).expect("position output"))
-    .collect();
+    // the positions: the first 7 states
+    let positions: Vec<u32> = fullcar::vars::STATE_NAMES[..7]
+        .iter()
+        .map(|n| fullcar::vars::vr(n).expect("position output"))
+        .collect();
     println!(
         "\nFMU time through the FMI layer (default run, median of {reps}):\n{:>9} {:>12} {:>12} {:>18}",
         "tol", "ms 1x20s", "ms 20k x1ms", "ms 20k x1ms+read"

@@ -41,11 +41,7 @@ impl Model for Sim {
     }
 
     fn start(&mut self, t0: f64) -> Result<(), ParamError> {
-        Sim::start(self, t0).map_err(|e| ParamError {
-            name: e.name,
-            value: e.value,
-            rule: e.rule,
-        })
+        Ok(Sim::start(self, t0)?)
     }
 
     fn is_started(&self) -> bool {
@@ -113,6 +109,28 @@ impl Model for Sim {
             "solver statistics: {} accepted steps, {} rejected steps, {} right-hand-side evaluations",
             c.accepted, c.rejected, c.nfev
         ))
+    }
+}
+
+/// The physics' parameter error as the glue's (the model crate knows
+/// nothing of FMI; the two meet here).
+impl From<crate::model::ParamError> for ParamError {
+    fn from(e: crate::model::ParamError) -> Self {
+        ParamError {
+            name: e.name,
+            value: e.value,
+            rule: e.rule,
+        }
+    }
+}
+
+impl From<ParamError> for crate::model::ParamError {
+    fn from(e: ParamError) -> Self {
+        crate::model::ParamError {
+            name: e.name,
+            value: e.value,
+            rule: e.rule,
+        }
     }
 }
 

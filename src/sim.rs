@@ -715,7 +715,10 @@ impl Sim {
     /// step size, and its FSAL stage too if nothing changed.
     pub fn set_inputs(&mut self, inputs: Inputs) {
         let same = |a: &[Ramp; 4], b: &[Ramp; 4]| a.iter().zip(b).all(|(x, y)| x.same_signal(y));
-        if !(same(&inputs.road, &self.inputs.road) && same(&inputs.f_act, &self.inputs.f_act)) {
+        // the road inputs count only when the road is external
+        let road_used = self.cfg.road_mode() == RoadMode::External;
+        let road_same = !road_used || same(&inputs.road, &self.inputs.road);
+        if !(road_same && same(&inputs.f_act, &self.inputs.f_act)) {
             self.rewind();
             self.ode.invalidate_rhs();
             self.inputs_changed = true;
@@ -1792,6 +1795,31 @@ mod tests {
         assert!(c_new.nfev > c_free.nfev + 1000, "{c_new:?} vs {c_free:?}");
     }
 
+    /// With the square-wave road, the road inputs are not used: setting
+    /// them, even to a new value at every step, changes neither the run nor
+    /// its cost.
+    #[test]
+    fn unused_road_inputs_cost_nothing() {
+        let run = |set: bool| {
+            let mut sim = Sim::new(Config::default());
+            sim.start(0.0).unwrap();
+            for k in 1..=2000 {
+                if set {
+                    let value = 0.01 * (k % 2) as f64;
+                    let road = [Ramp {
+                        value,
+                        slope: 0.0,
+                        t0: (k - 1) as f64 * 1e-3,
+                    }; 4];
+                    sim.set_inputs(Inputs { road, ..sim.inputs });
+                }
+                sim.advance(k as f64 * 1e-3).unwrap();
+            }
+            (sim.x(), sim.counters())
+        };
+        assert_eq!(run(true), run(false));
+    }
+
     /// DOPRI5's 5th-order weights and nodes (Hairer, Norsett, Wanner).
     const B: [f64; 7] = crate::solver::WEIGHTS;
     const C: [f64; 7] = crate::solver::NODES;
@@ -1816,6 +1844,14 @@ mod tests {
                 .sum::<f64>();
         assert!((end / KINK_END - 1.0).abs() < 1e-12, "{end}");
         assert!((t(0.0) / KINK_START - 1.0).abs() < 1e-12, "{}", t(0.0));
+        // what the embedded estimate (5th- minus 4th-order weights) sees of
+        // them: about 1/6 of the step onto a kink, 1/37 of the step off it
+        const E: [f64; 7] = crate::solver::ERROR_WEIGHTS;
+        let seen = |f: &dyn Fn(f64) -> f64| E.iter().zip(&C).map(|(e, &c)| e * f(c)).sum::<f64>();
+        let end_ratio = KINK_END / seen(&|c| (1.0 - c).sqrt()).abs();
+        let start_ratio = KINK_START / seen(&|c| c.sqrt()).abs();
+        assert!((5.5..6.5).contains(&end_ratio), "{end_ratio}");
+        assert!((36.0..38.0).contains(&start_ratio), "{start_ratio}");
         for (k, &v) in KINK_GROWTH_V.iter().enumerate() {
             let rho = 2f64.powf((k as f64 - 12.0) / 2.0);
             let want = t(rho) / rho.powf(1.5);

@@ -1769,26 +1769,15 @@ fn accumulated_time_and_sliver_steps_are_taken() {
         (0, 0.0, "external road, no window"),
     ] {
         let fmu = Fmu::new("sliver");
-        ok(
-            &fmu,
-            fmu.set_real(&[vr("stats_t_start")], &[t_start]),
-            "set stats_t_start",
-        );
-        ok(
-            &fmu,
-            fmu.set_integer(&[vr("road_mode")], &[road_mode]),
-            "set road_mode",
-        );
+        fmu.set("stats_t_start", t_start);
+        fmu.set_int("road_mode", road_mode);
         initialize(&fmu);
         let mut t = 0.0f64;
         for k in 0..10_000 {
-            // an external road that changes at every point, as a coupled Road gives
+            // an input set at every point, as a coupled Road does: a square
+            // wave that flips every 52 points (unused by the square-wave road)
             let z = 0.05 * if (k / 52) % 2 == 0 { 1.0 } else { -1.0 };
-            ok(
-                &fmu,
-                fmu.set_real(&[vr("road_in_fl")], &[z]),
-                "set road_in_fl",
-            );
+            fmu.set("road_in_fl", z);
             ok(
                 &fmu,
                 fmu.do_step(t, H),

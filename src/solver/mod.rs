@@ -4,7 +4,7 @@
 mod dopri5;
 mod rk4;
 
-pub use dopri5::{pow_approx, Dopri5, NODES, WEIGHTS};
+pub use dopri5::{pow_approx, Dopri5, ERROR_WEIGHTS, NODES, WEIGHTS};
 pub use rk4::rk4_step;
 
 /// A right-hand side y' = f(t, y).

@@ -18,7 +18,6 @@ use std::sync::{LazyLock, OnceLock};
 /// What the outputs read.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Snapshot {
-    pub t: f64,
     /// heights fl, fr, rl, rr \[m\]
     pub z: [f64; 4],
     /// their time derivatives \[m/s\]
@@ -207,7 +206,6 @@ impl Model for RoadFmu {
     fn snapshot(&self) -> Snapshot {
         match &self.road {
             Some(r) => Snapshot {
-                t: self.t,
                 z: r.heights(self.t),
                 dz: r.rates(self.t),
                 x_front: self.params.v * self.t,
@@ -218,7 +216,7 @@ impl Model for RoadFmu {
     }
 
     fn snapshot_is_finite(s: &Snapshot) -> bool {
-        [s.t, s.x_front, s.v]
+        [s.x_front, s.v]
             .iter()
             .chain(&s.z)
             .chain(&s.dz)

@@ -39,13 +39,6 @@ fn sample() -> Fmu {
     use Causality as C;
     use VarType as T;
     use Variability as V;
-    let si = |kg, m, s, rad| BaseUnit {
-        kg,
-        m,
-        s,
-        rad,
-        ..Default::default()
-    };
     let mut vars = vec![
         var(
             "time",
@@ -202,12 +195,12 @@ fn sample() -> Fmu {
         units: vec![
             Unit {
                 name: "s",
-                base: Some(si(0, 0, 1, 0)),
+                base: Some(BaseUnit::si(0, 0, 1, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "m",
-                base: Some(si(0, 1, 0, 0)),
+                base: Some(BaseUnit::si(0, 1, 0, 0)),
                 display_units: vec![DisplayUnit {
                     name: "mm",
                     factor: 1000.0,
@@ -216,17 +209,17 @@ fn sample() -> Fmu {
             },
             Unit {
                 name: "kg",
-                base: Some(si(1, 0, 0, 0)),
+                base: Some(BaseUnit::si(1, 0, 0, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "N/m",
-                base: Some(si(1, 0, -2, 0)),
+                base: Some(BaseUnit::si(1, 0, -2, 0)),
                 display_units: vec![],
             },
             Unit {
                 name: "rad",
-                base: Some(si(0, 0, 0, 1)),
+                base: Some(BaseUnit::si(0, 0, 0, 1)),
                 display_units: vec![DisplayUnit {
                     name: "deg",
                     factor: 180.0 / std::f64::consts::PI,
