@@ -184,8 +184,18 @@ impl From<SolverError> for SimError {
 }
 
 /// How far, in steps, the dense output of the last step is extrapolated to
-/// predict a damper reversal.
-const MAX_EXTRAPOLATION: f64 = 3.0;
+/// predict a damper reversal. Six, not fewer: the first step after a
+/// reversal is short (see [`kink_step`]), and when the other axle reverses
+/// a few tenths of a millisecond later (as it does on the default road),
+/// a shorter look misses it and the next step is thrown away across it.
+const MAX_EXTRAPOLATION: f64 = 6.0;
+
+/// How far past the proposed step, relative to it, a reversal is looked
+/// for: a step that would end within the approach gap before a kink (at
+/// most the largest rho of [`APPROACH_RHO`] times a step) is cut to end
+/// where the gap starts, instead of ending close to the kink and being
+/// rejected by the error the kink adds to it.
+const SEARCH_AHEAD: f64 = 1.0 + APPROACH_RHO[APPROACH_RHO.len() - 1];
 
 /// Error constants of a DOPRI5 step next to a damper reversal, where the
 /// acceleration has a term c |t - t*|^(1/2): the 5th-order weights
@@ -298,21 +308,6 @@ impl KinkGrowth {
     }
 }
 
-/// The quadrature error of DOPRI5's 5th-order weights on (rho + 1 - s)^(1/2),
-/// s in [0, 1]: a step of size H that ends rho H before a kink errs by C
-/// H^1.5 T_pre(rho) (C: the square-root term's strength). T_pre(0) =
-/// KINK_END.
-fn kink_error_before(rho: f64) -> f64 {
-    use crate::solver::{NODES, WEIGHTS};
-    let exact = 2.0 / 3.0 * ((1.0 + rho) * (1.0 + rho).sqrt() - rho * rho.sqrt());
-    let quad: f64 = WEIGHTS
-        .iter()
-        .zip(&NODES)
-        .map(|(b, c)| b * (rho + 1.0 - c).sqrt())
-        .sum();
-    (exact - quad).abs()
-}
-
 /// The distance before a kink at which a step from distance `span` should
 /// end: the smallest gap d = rho H (rho on a grid, H = span / (1 + rho))
 /// whose step's kink error c H^1.5 T_pre(rho) takes no more than
@@ -320,16 +315,37 @@ fn kink_error_before(rho: f64) -> f64 {
 /// allowed, as in [`KinkGrowth`]). A step that ends closer is rejected by the
 /// embedded estimate, which sees part of that error, or, worse, accepted.
 fn approach_gap(c: f64, span: f64) -> f64 {
-    const RHO: [f64; 10] = [0.03, 0.06, 0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.1, 1.6];
-    for rho in RHO {
+    for (rho, t_pre) in APPROACH_RHO.into_iter().zip(APPROACH_T_PRE) {
         let h = span / (1.0 + rho);
-        if c * h * h.sqrt() * kink_error_before(rho) <= KINK_GROWTH_SHARE {
+        if c * h * h.sqrt() * t_pre <= KINK_GROWTH_SHARE {
             return rho * h;
         }
     }
-    let rho = RHO[RHO.len() - 1];
+    let rho = APPROACH_RHO[APPROACH_RHO.len() - 1];
     rho * span / (1.0 + rho)
 }
+
+/// The gaps before a kink that [`approach_gap`] tries, relative to the step.
+const APPROACH_RHO: [f64; 10] = [0.03, 0.06, 0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.1, 1.6];
+
+/// The quadrature error T_pre(rho) of DOPRI5's 5th-order weights on
+/// (rho + 1 - s)^(1/2), s in [0, 1], at [`APPROACH_RHO`]: a step of size H
+/// that ends rho H before a kink errs by C H^1.5 T_pre(rho) (C: the
+/// square-root term's strength; T_pre(0) = KINK_END). A table, checked
+/// against the tableau in the tests: most steps near a reversal ask for it,
+/// and each value costs eight square roots.
+const APPROACH_T_PRE: [f64; 10] = [
+    3.285_475_058_4e-3,
+    1.593_105_109_7e-3,
+    7.615_675_212_3e-4,
+    3.621_780_440_0e-4,
+    1.542_707_736_7e-4,
+    5.204_686_395_9e-5,
+    1.370_788_395_8e-5,
+    2.909_753_747_3e-6,
+    5.054_554_717_0e-7,
+    5.611_389_952_7e-8,
+];
 
 /// [`kink_step`] for a step that starts `miss` before the kink: the h with
 /// c (KINK_START h^1.5 + b1 miss^(1/2) h) = the error allowed (Newton's
@@ -1110,17 +1126,17 @@ impl Sim {
     /// crossing it (a step across a kink is thrown away and redone). From
     /// the current state, the Newton distance -u-dot_j / u-ddot_j when it is
     /// short; otherwise the root of the last step's dense output extrapolated
-    /// over the next `h` (not past `limit`). Returns the time to aim the
-    /// step at, with `true` if that is the reversal itself (an earlier point
-    /// when the kink is farther than the last step before it may be, see
-    /// [`kink_step`]), and the corners already on a reversal (within
-    /// round-off). Nothing when the right-hand side changed since that step
-    /// (edge, new inputs, restart).
+    /// over [`SEARCH_AHEAD`] times the next `h` (not past `limit`). Returns
+    /// the time to aim the step at, with `true` if that is the reversal
+    /// itself (an earlier point when the kink is farther than the last step
+    /// before it may be, see [`kink_step`]), and the corners already on a
+    /// reversal (within round-off). Nothing when the right-hand side changed
+    /// since that step (edge, new inputs, restart).
     fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
         let mut now = [false; 4];
         let (t_old, h_old) = self.ode.last_step();
         let t = self.ode.t;
-        let reach = h.min(limit - t);
+        let reach = (h * SEARCH_AHEAD).min(limit - t);
         if self.ode.derivative().is_none()
             || h_old <= 0.0
             || reach <= 0.0
@@ -1193,6 +1209,10 @@ impl Sim {
             } else {
                 (t_root, true)
             };
+            // past the step's end: only an approach that the step would overrun
+            if t_root > t + h && (aim.1 || aim.0 >= t + h) {
+                continue;
+            }
             if aim.0 > t && best.is_none_or(|b| aim.0 < b.0) {
                 best = Some(aim);
             }
@@ -1755,8 +1775,8 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::{
-        approach_gap, kink_error_before, Config, Inputs, Ramp, Sim, KINK_END, KINK_GROWTH_SHARE,
-        KINK_GROWTH_V, KINK_START,
+        approach_gap, Config, Inputs, Ramp, Sim, APPROACH_RHO, APPROACH_T_PRE, KINK_END,
+        KINK_GROWTH_SHARE, KINK_GROWTH_V, KINK_START,
     };
 
     /// A master that sets an unchanged constant input at every step (new
@@ -1824,6 +1844,21 @@ mod tests {
     const B: [f64; 7] = crate::solver::WEIGHTS;
     const C: [f64; 7] = crate::solver::NODES;
 
+    /// The quadrature error of DOPRI5's 5th-order weights on (rho + 1 - s)^(1/2),
+    /// s in [0, 1]: a step of size H that ends rho H before a kink errs by C
+    /// H^1.5 T_pre(rho) (C: the square-root term's strength). T_pre(0) =
+    /// KINK_END.
+    fn kink_error_before(rho: f64) -> f64 {
+        use crate::solver::{NODES, WEIGHTS};
+        let exact = 2.0 / 3.0 * ((1.0 + rho) * (1.0 + rho).sqrt() - rho * rho.sqrt());
+        let quad: f64 = WEIGHTS
+            .iter()
+            .zip(&NODES)
+            .map(|(b, c)| b * (rho + 1.0 - c).sqrt())
+            .sum();
+        (exact - quad).abs()
+    }
+
     /// Quadrature error of the weights on (rho + s)^(1/2), s in [0, 1].
     fn t(rho: f64) -> f64 {
         let exact = 2.0 / 3.0 * ((1.0 + rho).powf(1.5) - rho.powf(1.5));
@@ -1861,6 +1896,13 @@ mod tests {
         // the error falls as the step ends farther away (monotonely over the
         // grid approach_gap uses)
         assert!((kink_error_before(0.0) / KINK_END - 1.0).abs() < 1e-12);
+        for (rho, t_pre) in APPROACH_RHO.into_iter().zip(APPROACH_T_PRE) {
+            let want = kink_error_before(rho);
+            assert!(
+                (t_pre / want - 1.0).abs() < 1e-9,
+                "rho {rho}: {t_pre} vs {want}"
+            );
+        }
         let mut last = f64::INFINITY;
         for k in 0..22 {
             let rho = 0.01 * 1.25f64.powi(k);
