@@ -276,6 +276,18 @@ pub struct Forces {
     pub cos_phi: f64,
 }
 
+/// The deflection rates and the lever cosines at one state: what
+/// [`Car::rhs`] computes on its way and hands back, because the solver needs
+/// them again between steps at the state its last stage was evaluated at
+/// (the reversal tests and predictions), and they cost two cosines there.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Kinematics {
+    /// deflection rate u-dot_j (SPEC 1.1)
+    pub du: [f64; 4],
+    pub cos_theta: f64,
+    pub cos_phi: f64,
+}
+
 impl Car {
     pub fn new(p: &CarParams) -> Car {
         let fr = |front: f64, rear: f64| [front, front, rear, rear];
@@ -312,9 +324,25 @@ impl Car {
     /// velocities, so a caller can combine polynomials of them into one.
     #[inline]
     pub fn deflection_rate_weights(&self, phi: f64, theta: f64) -> [[f64; 2]; 4] {
-        let c_th = sin_cos(theta).1;
-        let c_ph = sin_cos(phi).1;
-        std::array::from_fn(|j| [self.lambda[j] * c_th, self.rho_half_s[j] * c_ph])
+        self.rate_weights(sin_cos(theta).1, sin_cos(phi).1)
+    }
+
+    /// [`Car::deflection_rate_weights`] from the cosines of theta and phi.
+    #[inline]
+    pub fn rate_weights(&self, cos_theta: f64, cos_phi: f64) -> [[f64; 2]; 4] {
+        std::array::from_fn(|j| [self.lambda[j] * cos_theta, self.rho_half_s[j] * cos_phi])
+    }
+
+    /// The deflection rates and lever cosines at the state `x`, as
+    /// [`Car::rhs`] hands them back.
+    pub fn kinematics(&self, x: &[f64]) -> Kinematics {
+        let mut du = [0.0; 4];
+        self.deflection_rates(x, &mut du);
+        Kinematics {
+            du,
+            cos_theta: sin_cos(x[THETA]).1,
+            cos_phi: sin_cos(x[PHI]).1,
+        }
     }
 
     /// u-dot_j of one corner (SPEC 1.1).
@@ -400,10 +428,11 @@ impl Car {
     }
 
     /// Equations of motion (SPEC 1.3, paper Eqs. 5-7 with the pitch typo fixed):
-    /// writes dx = (velocities, accelerations). The hot path of the solver:
-    /// the same laws as [`Car::forces`], without filling its record.
+    /// writes dx = (velocities, accelerations), and returns the kinematics
+    /// it used. The hot path of the solver: the same laws as
+    /// [`Car::forces`], without filling its record.
     #[inline]
-    pub fn rhs(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4], dx: &mut [f64]) {
+    pub fn rhs(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4], dx: &mut [f64]) -> Kinematics {
         let x: &[f64; NX] = x.try_into().expect("14 states");
         let dx: &mut [f64; NX] = dx.try_into().expect("14 derivatives");
         let (s_th, c_th) = sin_cos(x[THETA]);
@@ -413,9 +442,11 @@ impl Car {
         // bar reaction on the front wheels: B_fl = -M/s, B_fr = +M/s
         let bar = [-b_bar, b_bar, 0.0, 0.0];
         let (mut sum_p, mut sum_roll, mut sum_pitch) = (0.0, 0.0, 0.0);
+        let mut rates = [0.0; 4];
         for j in 0..4 {
             let z_u = x[Z_U + j];
             let (u, du) = self.corner(x, j, (s_th, c_th), (s_ph, c_ph));
+            rates[j] = du;
             let p = self.spring(j, u) + self.damper(j, du) - f_act[j];
             let f_tire = self.k_tire[j] * (z_u - road[j]);
             sum_p += p;
@@ -427,6 +458,11 @@ impl Car {
         dx[Z_S + VEL] = -sum_p * self.inv_m_s;
         dx[PHI + VEL] = (-c_ph * sum_roll + m_bar) * self.inv_i_phi;
         dx[THETA + VEL] = -c_th * sum_pitch * self.inv_i_theta;
+        Kinematics {
+            du: rates,
+            cos_theta: c_th,
+            cos_phi: c_ph,
+        }
     }
 
     /// Mechanical energy: kinetic + springs + tires + bar. With zero road and
@@ -452,7 +488,29 @@ impl Car {
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{sin_cos, Car, CarParams, NX};
+
+    /// The kinematics the equations of motion hand back are those of the
+    /// state they were evaluated at, to the bit (the solver reuses them
+    /// instead of computing them again), at small and large angles.
+    #[test]
+    fn rhs_hands_back_the_kinematics_of_its_state() {
+        let car = Car::new(&CarParams::default());
+        for k in 0..200 {
+            let f = k as f64;
+            let x: [f64; NX] = std::array::from_fn(|i| {
+                let scale = if k % 2 == 0 { 0.05 } else { 1.5 };
+                scale * (0.37 * f + 1.3 * i as f64).sin()
+            });
+            let mut dx = [0.0; NX];
+            let got = car.rhs(&x, &[0.01, -0.02, 0.0, 0.03], &[0.0; 4], &mut dx);
+            let want = car.kinematics(&x);
+            assert_eq!(got, want, "state {x:?}");
+            let mut du = [0.0; 4];
+            car.deflection_rates(&x, &mut du);
+            assert_eq!(got.du, du);
+        }
+    }
 
     /// The fast path agrees with the library to an ulp or two over its range.
     #[test]

@@ -3,9 +3,10 @@
 //! native runner and the tests drive directly; it knows nothing of FMI.
 
 use crate::blob::{BlobError, Reader, Writer};
-use crate::model::{Car, CarParams, Forces, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
+use crate::model::{Car, CarParams, Forces, Kinematics, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, rk4_step, Counters, Dopri5, Rhs, SolverError};
+use std::cell::Cell;
 use std::sync::Arc;
 
 /// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
@@ -385,18 +386,21 @@ struct Plant<'a> {
     road_value: [f64; 4],
     f_act_value: [f64; 4],
     quadrature: bool,
+    /// what the last evaluation handed back
+    last: Cell<Option<Kinematics>>,
 }
 
 impl Rhs<NY> for Plant<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
-        if self.ramps {
+        let kin = if self.ramps {
             let (road, f_act) = (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)));
-            self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
+            self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX])
         } else {
             self.car
-                .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX]);
-        }
+                .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX])
+        };
+        self.last.set(Some(kin));
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
         dy[PAD] = 0.0;
@@ -455,6 +459,10 @@ pub struct Sim {
     /// to step on from a point it passed, so that a failed step leaves it)
     x_now: [f64; NY],
     x_now_valid: bool,
+    /// the kinematics at the solver's state (ode.y), when known: handed back
+    /// by the last right-hand side of its last step (the FSAL stage is
+    /// evaluated at the new state); none after anything else moved it
+    kin: Option<Kinematics>,
     /// road heights during the solver's last step
     road_seg: [f64; 4],
     /// statistics are taken up to this time
@@ -484,6 +492,7 @@ impl Sim {
             t_now: 0.0,
             x_now: [0.0; NY],
             x_now_valid: false,
+            kin: None,
             road_seg: [0.0; 4],
             tracked_to: 0.0,
             inputs_changed: false,
@@ -506,6 +515,7 @@ impl Sim {
         let mut y = [0.0; NY];
         y[..NX].copy_from_slice(&self.cfg.x0);
         self.ode.reset(t0, y);
+        self.kin = None;
         self.edges = match self.cfg.road_mode() {
             RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
             RoadMode::External => None,
@@ -796,6 +806,7 @@ impl Sim {
             road_value: road.map(|r| r.value),
             f_act_value: inputs.f_act.map(|r| r.value),
             quadrature,
+            last: Cell::new(None),
         }
     }
 
@@ -810,13 +821,26 @@ impl Sim {
             self.stats.open,
         );
         let (car, sign, skip) = (&self.car, self.du_sign, self.du_skip);
-        self.ode.step_probed(&plant, limit, |y| {
+        let step = self.ode.step_probed(&plant, limit, |y| {
             let mut du = [0.0; 4];
             probe && {
                 car.deflection_rates(&y[..NX], &mut du);
                 (0..4).any(|j| !skip[j] && (du[j] >= 0.0) != sign[j])
             }
-        })
+        });
+        self.kin = kin_after(step.map(|(h, _)| h), &plant, self.kin);
+        step
+    }
+
+    /// The kinematics at the solver's state.
+    fn kin_now(&self) -> Kinematics {
+        debug_assert!(
+            self.kin
+                .is_none_or(|k| k == self.car.kinematics(&self.ode.y[..NX])),
+            "kinematics kept for a state the solver has left"
+        );
+        self.kin
+            .unwrap_or_else(|| self.car.kinematics(&self.ode.y[..NX]))
     }
 
     /// One solver step towards `limit` with the current right-hand side.
@@ -828,7 +852,9 @@ impl Sim {
             &self.inputs,
             self.stats.open,
         );
-        self.ode.step(&plant, limit)
+        let step = self.ode.step(&plant, limit);
+        self.kin = kin_after(step, &plant, self.kin);
+        step
     }
 
     fn du_signs(&self) -> [bool; 4] {
@@ -983,6 +1009,7 @@ impl Sim {
         let x = self.state_now();
         self.track_to_state(t, &x);
         self.ode.reset(t, x);
+        self.kin = None;
         self.x_now = x;
         self.x_now_valid = true;
         self.tracked_to = t;
@@ -1054,15 +1081,16 @@ impl Sim {
         let mut du = [0.0; 4];
         let mut reversal = None;
         if self.cfg.damper_events {
-            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+            du = self.kin_now().du;
             reversal = self.reversal_in(&self.ode, &du, &[false; 4]);
         }
         if provisional && reversal.is_none() {
             // the large error was not a reversal after all: step as usual
             self.ode.undo_last_step();
+            self.kin = None;
             self.ode.h = h_taken;
             h_taken = self.solver_step(limit)?;
-            self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+            du = self.kin_now().du;
             reversal = self.reversal_in(&self.ode, &du, &[false; 4]);
         }
         if self.edge_pending && self.ode.t < limit {
@@ -1083,6 +1111,7 @@ impl Sim {
             if let Some((t_root, corners)) = reversal {
                 let (_, h_tentative) = self.ode.last_step();
                 self.ode.undo_last_step();
+                self.kin = None;
                 if t_root > t_end && self.cfg.sqrt_substitution {
                     // past the communication point: stop there first, and
                     // meet the reversal in the next call (the r-steps end
@@ -1091,7 +1120,7 @@ impl Sim {
                     // point read from its dense output)
                     self.ode.h = t_end - t0;
                     self.solver_step(t_end)?;
-                    self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+                    du = self.kin_now().du;
                     self.update_du_signs(fresh, &du);
                     return Ok(());
                 }
@@ -1100,7 +1129,7 @@ impl Sim {
                     fresh = self.cross_reversal(t_root, corners, h_tentative, limit)?;
                     self.tracked_to = self.ode.t;
                     self.ode.h = h_proposal;
-                    self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+                    du = self.kin_now().du;
                     self.update_du_signs(fresh, &du);
                     return Ok(());
                 }
@@ -1113,7 +1142,7 @@ impl Sim {
                     self.ode.h = self.first_step_after(corners, h_ref);
                     self.kink = self.kink_growth(corners, h_ref, self.ode.t);
                 }
-                self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+                du = self.kin_now().du;
             }
             self.update_du_signs(fresh, &du);
         }
@@ -1147,7 +1176,8 @@ impl Sim {
         // u-dot_j of the dense output as one quartic in s per corner, with
         // the cosines of the current angles (they hardly change over a step)
         let x = &self.ode.y;
-        let w = self.car.deflection_rate_weights(x[PHI], x[THETA]);
+        let kin = self.kin_now();
+        let w = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
         let (pz, pth, pph) = (
             self.ode.dense_poly(Z_S + VEL),
             self.ode.dense_poly(THETA + VEL),
@@ -1433,6 +1463,7 @@ impl Sim {
                 Some(f) if dtdr > 0.0 => self.ode.restart_with(t_end, w.y, f),
                 _ => self.ode.reset(t_end, w.y),
             }
+            self.kin = None;
             for k in 0..4 {
                 if corners[k] {
                     fresh[k] = false;
@@ -1527,6 +1558,7 @@ impl Sim {
         }
         self.rk4_steps += 1;
         self.ode.reset(t1, y1);
+        self.kin = None;
         if self.stats.open {
             self.update_max_hermite(&y0, h);
         }
@@ -1566,6 +1598,21 @@ impl Sim {
 /// otherwise, summed in two lanes without an early exit (half the
 /// instructions of an `all` over `is_finite` here).
 #[inline]
+/// The kinematics at the solver's state after a step with `plant`: those of
+/// its last stage, the FSAL one at the new state (unknown if the step
+/// failed; unchanged if it took none).
+fn kin_after(
+    step: Result<f64, SolverError>,
+    plant: &Plant,
+    before: Option<Kinematics>,
+) -> Option<Kinematics> {
+    match step {
+        Ok(h) if h > 0.0 => plant.last.get(),
+        Ok(_) => before,
+        Err(_) => None,
+    }
+}
+
 fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
     let mut lanes = [0.0f64; 2];
     for (i, x) in v.iter().enumerate() {
