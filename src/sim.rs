@@ -386,13 +386,14 @@ struct Plant<'a> {
     road_value: [f64; 4],
     f_act_value: [f64; 4],
     quadrature: bool,
-    /// what the last evaluation handed back
+    /// what the evaluation at the last trial's new state handed back
     last: Cell<Option<Kinematics>>,
 }
 
-impl Rhs<NY> for Plant<'_> {
-    #[inline]
-    fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+impl Plant<'_> {
+    /// y' = f(t, y), and the kinematics it used.
+    #[inline(always)]
+    fn eval(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) -> Kinematics {
         let kin = if self.ramps {
             let (road, f_act) = (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)));
             self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX])
@@ -400,10 +401,23 @@ impl Rhs<NY> for Plant<'_> {
             self.car
                 .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX])
         };
-        self.last.set(Some(kin));
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
         dy[PAD] = 0.0;
+        kin
+    }
+}
+
+impl Rhs<NY> for Plant<'_> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+        self.eval(t, y, dy);
+    }
+
+    /// Keeps the kinematics of the new state (see [`Sim::kin_now`]).
+    #[inline]
+    fn rhs_at_step_end(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+        self.last.set(Some(self.eval(t, y, dy)));
     }
 }
 

@@ -386,7 +386,7 @@ impl<const N: usize> Dopri5<N> {
             y_new[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        sys.rhs(t + h, y_new, k7);
+        sys.rhs_at_step_end(t + h, y_new, k7);
         self.counters.nfev += 6;
         // the error estimate in a loop of its own (it vectorises; inside the
         // norm's loop it did not)

@@ -10,6 +10,14 @@ pub use rk4::rk4_step;
 /// A right-hand side y' = f(t, y).
 pub trait Rhs<const N: usize> {
     fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+
+    /// The evaluation at a trial step's new state (DOPRI5's FSAL stage,
+    /// the last evaluation of every trial): a system may keep there what it
+    /// computed on the way, for use between steps.
+    #[inline]
+    fn rhs_at_step_end(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.rhs(t, y, dy);
+    }
 }
 
 /// Work done by a solver: right-hand-side evaluations, accepted and rejected steps.
