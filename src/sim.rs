@@ -315,37 +315,37 @@ impl KinkGrowth {
 /// KINK_GROWTH_SHARE of the error allowed (`c`: the strength over the error
 /// allowed, as in [`KinkGrowth`]). A step that ends closer is rejected by the
 /// embedded estimate, which sees part of that error, or, worse, accepted.
+/// With H^1.5 = span^1.5 (1 + rho)^-1.5, one square root for the whole grid.
 fn approach_gap(c: f64, span: f64) -> f64 {
-    for (rho, t_pre) in APPROACH_RHO.into_iter().zip(APPROACH_T_PRE) {
-        let h = span / (1.0 + rho);
-        if c * h * h.sqrt() * t_pre <= KINK_GROWTH_SHARE {
-            return rho * h;
-        }
-    }
-    let rho = APPROACH_RHO[APPROACH_RHO.len() - 1];
+    let bound = KINK_GROWTH_SHARE / (c * span * span.sqrt());
+    let k = APPROACH_ERROR
+        .iter()
+        .position(|&e| e <= bound)
+        .unwrap_or(APPROACH_ERROR.len() - 1);
+    let rho = APPROACH_RHO[k];
     rho * span / (1.0 + rho)
 }
 
 /// The gaps before a kink that [`approach_gap`] tries, relative to the step.
 const APPROACH_RHO: [f64; 10] = [0.03, 0.06, 0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.1, 1.6];
 
-/// The quadrature error T_pre(rho) of DOPRI5's 5th-order weights on
-/// (rho + 1 - s)^(1/2), s in [0, 1], at [`APPROACH_RHO`]: a step of size H
-/// that ends rho H before a kink errs by C H^1.5 T_pre(rho) (C: the
-/// square-root term's strength; T_pre(0) = KINK_END). A table, checked
-/// against the tableau in the tests: most steps near a reversal ask for it,
-/// and each value costs eight square roots.
-const APPROACH_T_PRE: [f64; 10] = [
-    3.285_475_058_4e-3,
-    1.593_105_109_7e-3,
-    7.615_675_212_3e-4,
-    3.621_780_440_0e-4,
-    1.542_707_736_7e-4,
-    5.204_686_395_9e-5,
-    1.370_788_395_8e-5,
-    2.909_753_747_3e-6,
-    5.054_554_717_0e-7,
-    5.611_389_952_7e-8,
+/// T_pre(rho) (1 + rho)^-1.5 at [`APPROACH_RHO`], where T_pre(rho) is the
+/// quadrature error of DOPRI5's 5th-order weights on (rho + 1 - s)^(1/2), s
+/// in [0, 1]: a step of size H that ends rho H before a kink errs by C H^1.5
+/// T_pre(rho) (C: the square-root term's strength; T_pre(0) = KINK_END). A
+/// table, checked against the tableau in the tests: most steps near a
+/// reversal ask for it, and each value costs eight square roots.
+const APPROACH_ERROR: [f64; 10] = [
+    3.142_985_211_4e-3,
+    1.459_774_028_5e-3,
+    6.601_146_733_4e-4,
+    2.936_806_673_7e-4,
+    1.144_837_671_1e-4,
+    3.393_259_745_9e-5,
+    7.461_626_922_5e-6,
+    1.256_895_476_2e-6,
+    1.660_940_061_0e-7,
+    1.338_475_506_7e-8,
 ];
 
 /// [`kink_step`] for a step that starts `miss` before the kink: the h with
@@ -1836,7 +1836,7 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::{
-        approach_gap, Config, Inputs, Ramp, Sim, APPROACH_RHO, APPROACH_T_PRE, KINK_END,
+        approach_gap, Config, Inputs, Ramp, Sim, APPROACH_ERROR, APPROACH_RHO, KINK_END,
         KINK_GROWTH_SHARE, KINK_GROWTH_V, KINK_START,
     };
 
@@ -1957,12 +1957,9 @@ mod tests {
         // the error falls as the step ends farther away (monotonely over the
         // grid approach_gap uses)
         assert!((kink_error_before(0.0) / KINK_END - 1.0).abs() < 1e-12);
-        for (rho, t_pre) in APPROACH_RHO.into_iter().zip(APPROACH_T_PRE) {
-            let want = kink_error_before(rho);
-            assert!(
-                (t_pre / want - 1.0).abs() < 1e-9,
-                "rho {rho}: {t_pre} vs {want}"
-            );
+        for (rho, e) in APPROACH_RHO.into_iter().zip(APPROACH_ERROR) {
+            let want = kink_error_before(rho) * (1.0 + rho).powf(-1.5);
+            assert!((e / want - 1.0).abs() < 1e-9, "rho {rho}: {e} vs {want}");
         }
         let mut last = f64::INFINITY;
         for k in 0..22 {
