@@ -374,6 +374,12 @@ impl Car {
         self.c_nl[j] * ddu.abs().sqrt() * self.inv_m_u[j]
     }
 
+    /// Whether corners `a` and `b` have the same square-root damper term
+    /// (c_nl and m_u: what [`Car::reversal_strength`] depends on).
+    pub fn same_reversal_law(&self, a: usize, b: usize) -> bool {
+        self.c_nl[a] == self.c_nl[b] && self.inv_m_u[a] == self.inv_m_u[b]
+    }
+
     /// Deflection u_j and its rate of corner j (SPEC 1.1) from the state and
     /// the sines and cosines of theta and phi.
     #[inline(always)]

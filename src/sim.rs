@@ -1224,6 +1224,12 @@ impl Sim {
             if self.du_skip[j] {
                 continue;
             }
+            // the right corner of an axle whose left one is in the same
+            // state, as on a road alike left and right: the same answer
+            if j % 2 == 1 && self.twin_of_left(j, &corner) {
+                now[j] = now[j - 1];
+                continue;
+            }
             let (du, slope) = (du_1[j], slope_1[j]);
             // the Newton distance in t
             let dt = -du / slope * h_old;
@@ -1262,6 +1268,18 @@ impl Sim {
             }
         }
         (best, now)
+    }
+
+    /// Whether right corner `j` would get the same answer from
+    /// [`Sim::predict_reversal`] as the left one of its axle: the same u-dot
+    /// quartic, sign state, wheel velocity and damper law.
+    fn twin_of_left(&self, j: usize, corner: &impl Fn(usize) -> [f64; 5]) -> bool {
+        let i = j - 1;
+        self.du_sign[j] == self.du_sign[i]
+            && self.du_skip[j] == self.du_skip[i]
+            && self.ode.y[Z_U + j + VEL] == self.ode.y[Z_U + i + VEL]
+            && self.car.same_reversal_law(i, j)
+            && corner(j) == corner(i)
     }
 
     /// The corners (of those not on a reversal already) whose reversal lies
@@ -1768,15 +1786,34 @@ fn track_max_between(
         return;
     }
     let (sa, sb) = (ode.normalised(a), ode.normalised(b));
+    // the extremum found for the last position that turned
+    let mut last: Option<(usize, f64)> = None;
     for (k, &i) in MAX_INDEX.iter().enumerate() {
         let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
         if (v0 > 0.0) != (v1 > 0.0) {
-            // the velocity's dense output as a quartic in s; the extremum's
-            // value is flat in the root, so 1e-9 in s is far below round-off
-            // in the position
-            let c = ode.dense_poly(i + VEL);
-            let root = newton_root(|s| quartic(&c, s), sa, sb, v1 > 0.0, 1e-9);
-            max[k] = max[k].max(ode.dense_at_s(i, root).abs());
+            let value = match last {
+                // a wheel moving exactly as the one before (the right wheel
+                // on a road alike left and right): the same extremum
+                Some((j, value))
+                    if (v0, v1) == (x_a[j + VEL], x_b[j + VEL])
+                        && ode.same_dense(i, j)
+                        && ode.same_dense(i + VEL, j + VEL) =>
+                {
+                    value
+                }
+                _ => {
+                    // the velocity's dense output as a quartic in s; the
+                    // extremum's value is flat in the root, so 1e-9 in s is
+                    // far below round-off in the position
+                    let c = ode.dense_poly(i + VEL);
+                    let root = newton_root(|s| quartic(&c, s), sa, sb, v1 > 0.0, 1e-9);
+                    ode.dense_at_s(i, root).abs()
+                }
+            };
+            max[k] = max[k].max(value);
+            last = Some((i, value));
+        } else {
+            last = None;
         }
     }
 }

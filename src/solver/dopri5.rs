@@ -491,6 +491,13 @@ impl<const N: usize> Dopri5<N> {
         ]
     }
 
+    /// Whether components `i` and `j` have the same dense output over the
+    /// last step, to the bit.
+    #[inline]
+    pub fn same_dense(&self, i: usize, j: usize) -> bool {
+        self.cont.iter().all(|c| c[i] == c[j])
+    }
+
     /// The whole dense-output state at time `t` within the last step.
     pub fn dense(&self, t: f64) -> [f64; N] {
         let s = self.normalised(t);
