@@ -1243,7 +1243,11 @@ impl Sim {
                 if (du_end[j] >= 0.0) == self.du_sign[j] {
                     continue;
                 }
-                let s_tol = 4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old;
+                // the root of an extrapolation, to 1e-5 of the last step (a
+                // thousandth of the 1 % of a step within which a landing counts
+                // as on the kink, see `on_reversal`): to round-off, it cost
+                // Newton iterations and changed the statistics by 1e-12
+                let s_tol = (4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old).max(1e-5);
                 let cj = corner(j);
                 let g = |s| quartic(&cj, s);
                 t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
