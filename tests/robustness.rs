@@ -939,8 +939,9 @@ const BOUNDED: &[BoundedCase] = &[
 ];
 
 /// How long one doStep may keep the master waiting before it returns: 1000 times what
-/// the whole default 20 s run may cost (SPEC 3: 5 ms).
-const STEP_BOUND: Duration = Duration::from_secs(5);
+/// the whole default 20 s run may cost (SPEC 3: 5 ms), in the release build the suite
+/// runs in; an unoptimised build (plain `cargo test`) is some 20 times slower.
+const STEP_BOUND: Duration = Duration::from_secs(if cfg!(debug_assertions) { 100 } else { 5 });
 const CASE_ENV: &str = "FULLCAR_BOUNDED_CASE";
 
 /// Not a test on its own: the child process of [`no_step_blocks_the_master`] (does nothing
