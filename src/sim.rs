@@ -192,10 +192,12 @@ impl From<SolverError> for SimError {
 const MAX_EXTRAPOLATION: f64 = 6.0;
 
 /// How far past the proposed step, relative to it, a reversal is looked
-/// for: a step that would end within the approach gap before a kink (at
-/// most the largest rho of [`APPROACH_RHO`] times a step) is cut to end
-/// where the gap starts, instead of ending close to the kink and being
-/// rejected by the error the kink adds to it.
+/// for: a step that would end within the approach gap before a kink is cut
+/// to end where the gap starts, instead of ending close to the kink and
+/// being rejected by the error the kink adds to it. The gap of
+/// [`approach_gap`] is at most the largest rho of [`APPROACH_RHO`] times a
+/// step; where the last step before the kink is longer than that (a weak
+/// kink), a kink farther out goes unseen until the next step.
 const SEARCH_AHEAD: f64 = 1.0 + APPROACH_RHO[APPROACH_RHO.len() - 1];
 
 /// Error constants of a DOPRI5 step next to a damper reversal, where the
@@ -443,7 +445,7 @@ const _: () = {
 };
 
 /// A simulation run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Sim {
     pub cfg: Config,
     pub inputs: Inputs,
@@ -1436,6 +1438,7 @@ impl Sim {
             // the sign change came from an inaccurate trial: no reversal is
             // near; the stretch to t* was integrated all the same
             self.ode.restart_with(t_star, y_star, f_star);
+            self.kin = None;
             self.ode.counters += extra;
             return Ok([false; 4]);
         }
@@ -1508,6 +1511,7 @@ impl Sim {
             }
         } else {
             self.ode.restart_with(t_star, y_star, f_star);
+            self.kin = None;
         }
         self.ode.counters += extra;
         Ok(fresh)
@@ -1630,10 +1634,6 @@ impl Sim {
     }
 }
 
-/// Whether every value is finite: x * 0 is 0 for a finite x and NaN
-/// otherwise, summed in two lanes without an early exit (half the
-/// instructions of an `all` over `is_finite` here).
-#[inline]
 /// The kinematics at the solver's state after a step with `plant`: those of
 /// its last stage, the FSAL one at the new state (unknown if the step
 /// failed; unchanged if it took none).
@@ -1649,6 +1649,10 @@ fn kin_after(
     }
 }
 
+/// Whether every value is finite: x * 0 is 0 for a finite x and NaN
+/// otherwise, summed in two lanes without an early exit (half the
+/// instructions of an `all` over `is_finite` here).
+#[inline]
 fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
     let mut lanes = [0.0f64; 2];
     for (i, x) in v.iter().enumerate() {

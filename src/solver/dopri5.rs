@@ -398,7 +398,7 @@ impl<const N: usize> Dopri5<N> {
         // the weight multiplies, without a branch: the loop vectorises (5 %
         // fewer instructions per run than testing the weight); a component
         // left out weighs 0, and a 0 x inf = NaN there is passed over by max
-        // (and refused below)
+        // (a non-finite estimate itself is refused below)
         let mut err: f64 = 0.0;
         for i in 0..N {
             let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());
@@ -407,7 +407,8 @@ impl<const N: usize> Dopri5<N> {
         // every stage but k2 enters the estimate with a nonzero weight, in
         // every component (k2 feeds the later stages): a non-finite stage
         // makes the sum non-finite, and the trial is refused; so is a
-        // non-finite new state, whose sum is taken along
+        // non-finite new state, whose sum is taken along (and one whose sum
+        // overflows, with values near 1e308)
         let mut sums = [0.0; 2];
         for i in 0..N {
             sums[i % 2] += e[i] + y_new[i];
