@@ -224,6 +224,15 @@ fn fmu_time(reps: usize) {
     );
     for tol in [1e-6, 1e-8] {
         let time = |n: u64, read: bool| {
+            // one untimed run first, so that the timed ones do not pay for
+            // cold caches and branch predictors
+            let mut warm: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
+            warm.setup_experiment(Some(tol), 0.0, Some(T_END))
+                .expect("setup");
+            warm.enter_initialization_mode().expect("enter init");
+            warm.exit_initialization_mode().expect("exit init");
+            warm.do_step(0.0, T_END).expect("doStep");
+            black_box(&warm);
             let mut times = Vec::with_capacity(reps);
             for _ in 0..reps {
                 let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
