@@ -223,23 +223,24 @@ fn fmu_time(reps: usize) {
         "tol", "ms 1x20s", "ms 20k x1ms", "ms 20k x1ms+read"
     );
     for tol in [1e-6, 1e-8] {
+        // an instance of the default run, initialized
+        let started = || {
+            let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
+            inst.setup_experiment(Some(tol), 0.0, Some(T_END))
+                .expect("setup");
+            inst.enter_initialization_mode().expect("enter init");
+            inst.exit_initialization_mode().expect("exit init");
+            inst
+        };
         let time = |n: u64, read: bool| {
             // one untimed run first, so that the timed ones do not pay for
             // cold caches and branch predictors
-            let mut warm: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
-            warm.setup_experiment(Some(tol), 0.0, Some(T_END))
-                .expect("setup");
-            warm.enter_initialization_mode().expect("enter init");
-            warm.exit_initialization_mode().expect("exit init");
+            let mut warm = started();
             warm.do_step(0.0, T_END).expect("doStep");
             black_box(&warm);
             let mut times = Vec::with_capacity(reps);
             for _ in 0..reps {
-                let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
-                inst.setup_experiment(Some(tol), 0.0, Some(T_END))
-                    .expect("setup");
-                inst.enter_initialization_mode().expect("enter init");
-                inst.exit_initialization_mode().expect("exit init");
+                let mut inst = started();
                 let mut out = [0.0; 7];
                 let h = T_END / n as f64;
                 let t = Instant::now();

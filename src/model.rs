@@ -312,22 +312,13 @@ impl Car {
     /// Suspension deflection rates u-dot_j (SPEC 1.1): the damper reversals are their roots.
     #[inline]
     pub fn deflection_rates(&self, x: &[f64], du: &mut [f64; 4]) {
-        let w = self.deflection_rate_weights(x[PHI], x[THETA]);
-        for (d, (j, w)) in du.iter_mut().zip(w.iter().enumerate()) {
-            *d = x[Z_S + VEL] + w[0] * x[THETA + VEL] + w[1] * x[PHI + VEL] - x[Z_U + j + VEL];
-        }
+        *du = self.kinematics(x).du;
     }
 
-    /// The weights of the body rates in u-dot_j at the angles `phi`, `theta`
-    /// (SPEC 1.1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j' with
-    /// w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the
+    /// The weights of the body rates in u-dot_j at the angles whose cosines
+    /// are given (SPEC 1.1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j'
+    /// with w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the
     /// velocities, so a caller can combine polynomials of them into one.
-    #[inline]
-    pub fn deflection_rate_weights(&self, phi: f64, theta: f64) -> [[f64; 2]; 4] {
-        self.rate_weights(sin_cos(theta).1, sin_cos(phi).1)
-    }
-
-    /// [`Car::deflection_rate_weights`] from the cosines of theta and phi.
     #[inline]
     pub fn rate_weights(&self, cos_theta: f64, cos_phi: f64) -> [[f64; 2]; 4] {
         std::array::from_fn(|j| [self.lambda[j] * cos_theta, self.rho_half_s[j] * cos_phi])
@@ -335,13 +326,17 @@ impl Car {
 
     /// The deflection rates and lever cosines at the state `x`, as
     /// [`Car::rhs`] hands them back.
+    #[inline]
     pub fn kinematics(&self, x: &[f64]) -> Kinematics {
-        let mut du = [0.0; 4];
-        self.deflection_rates(x, &mut du);
+        let (cos_theta, cos_phi) = (sin_cos(x[THETA]).1, sin_cos(x[PHI]).1);
+        let w = self.rate_weights(cos_theta, cos_phi);
+        let du = std::array::from_fn(|j| {
+            x[Z_S + VEL] + w[j][0] * x[THETA + VEL] + w[j][1] * x[PHI + VEL] - x[Z_U + j + VEL]
+        });
         Kinematics {
             du,
-            cos_theta: sin_cos(x[THETA]).1,
-            cos_phi: sin_cos(x[PHI]).1,
+            cos_theta,
+            cos_phi,
         }
     }
 

@@ -1955,11 +1955,10 @@ mod tests {
     /// H^1.5 T_pre(rho) (C: the square-root term's strength). T_pre(0) =
     /// KINK_END.
     fn kink_error_before(rho: f64) -> f64 {
-        use crate::solver::{NODES, WEIGHTS};
         let exact = 2.0 / 3.0 * ((1.0 + rho) * (1.0 + rho).sqrt() - rho * rho.sqrt());
-        let quad: f64 = WEIGHTS
+        let quad: f64 = B
             .iter()
-            .zip(&NODES)
+            .zip(&C)
             .map(|(b, c)| b * (rho + 1.0 - c).sqrt())
             .sum();
         (exact - quad).abs()
@@ -2027,7 +2026,8 @@ mod tests {
                 assert!(d > 0.0 && d < span, "c {c} span {span}: gap {d}");
                 let err = c * h.powf(1.5) * kink_error_before(rho);
                 assert!(
-                    err <= KINK_GROWTH_SHARE * (1.0 + 1e-12) || rho >= 1.6 - 1e-12,
+                    err <= KINK_GROWTH_SHARE * (1.0 + 1e-12)
+                        || rho >= APPROACH_RHO[APPROACH_RHO.len() - 1] - 1e-12,
                     "{err}"
                 );
                 assert!(approach_gap(c / 10.0, span) <= d);
