@@ -2,11 +2,11 @@
 //! behind the variable table ([`crate::vars`]). This adapter is all the
 //! FMI layer sees of the car, and all the car sees of FMI.
 
-use crate::blob::{BlobError, Reader, Writer};
-use crate::road::Ramp;
 use crate::sim::{Config, Inputs, Sim};
 use crate::vars::{Snapshot, STATE_NAMES, VARS};
-use fmi2_export::{Interface, Model, ParamError};
+use fmi2_export::{Interface, Model};
+use sim_base::blob::{BlobError, Reader, Writer};
+use sim_base::{ParamError, Ramp};
 use std::sync::OnceLock;
 
 impl Model for Sim {
@@ -41,7 +41,7 @@ impl Model for Sim {
     }
 
     fn start(&mut self, t0: f64) -> Result<(), ParamError> {
-        Ok(Sim::start(self, t0)?)
+        Sim::start(self, t0)
     }
 
     fn is_started(&self) -> bool {
@@ -109,28 +109,6 @@ impl Model for Sim {
             "solver statistics: {} accepted steps, {} rejected steps, {} right-hand-side evaluations",
             c.accepted, c.rejected, c.nfev
         ))
-    }
-}
-
-/// The physics' parameter error as the glue's (the model crate knows
-/// nothing of FMI; the two meet here).
-impl From<crate::model::ParamError> for ParamError {
-    fn from(e: crate::model::ParamError) -> Self {
-        ParamError {
-            name: e.name,
-            value: e.value,
-            rule: e.rule,
-        }
-    }
-}
-
-impl From<ParamError> for crate::model::ParamError {
-    fn from(e: ParamError) -> Self {
-        crate::model::ParamError {
-            name: e.name,
-            value: e.value,
-            rule: e.rule,
-        }
     }
 }
 

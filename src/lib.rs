@@ -10,7 +10,7 @@
 //! - `fmu`: the run as a model of the FMI glue crate `fmi2_export` (state
 //!   machine, get/set, FMU state, C ABI; no springs), and the C exports.
 
-pub use fmi2_export::blob;
+pub use sim_base::blob;
 pub mod model;
 pub mod road;
 pub mod sim;

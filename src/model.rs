@@ -2,6 +2,9 @@
 //! (SPEC section 1, paper Eqs. 1-9). Nothing here knows about FMI or about
 //! the solver: it maps a state, a road and actuator forces to derivatives.
 
+use sim_base::check;
+pub use sim_base::ParamError;
+
 /// Number of mechanical states: 7 positions followed by 7 velocities.
 pub const NX: usize = 14;
 
@@ -136,42 +139,6 @@ impl Default for CarParams {
             k_bar_ref: 245000.0,
             sigma: 1.0,
         }
-    }
-}
-
-/// A parameter outside its valid range: names the parameter, its value and the range.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
-    pub name: &'static str,
-    pub value: f64,
-    pub rule: String,
-}
-
-impl std::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} = {:?} is invalid: {}",
-            self.name, self.value, self.rule
-        )
-    }
-}
-
-/// Checks one value; `rule` is the text that the error shows.
-pub(crate) fn check(
-    name: &'static str,
-    value: f64,
-    ok: bool,
-    rule: impl Into<String>,
-) -> Result<(), ParamError> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else {
-        Err(ParamError {
-            name,
-            value,
-            rule: rule.into(),
-        })
     }
 }
 

@@ -2,10 +2,10 @@
 //! statistics (SPEC 1.4-1.6). This is what the FMI layer drives, and what the
 //! native runner and the tests drive directly; it knows nothing of FMI.
 
-use crate::blob::{BlobError, Reader, Writer};
 use crate::model::{Car, CarParams, Forces, Kinematics, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, rk4_step, Counters, Dopri5, Rhs, SolverError};
+use sim_base::blob::{BlobError, Reader, Writer};
 use std::cell::Cell;
 use std::sync::Arc;
 
@@ -82,7 +82,7 @@ impl Default for Config {
 
 impl Config {
     pub fn validate(&self) -> Result<(), ParamError> {
-        use crate::model::check;
+        use sim_base::check;
         self.car.validate()?;
         let mode = self.road_mode as f64;
         check(
@@ -521,7 +521,7 @@ impl Sim {
     /// Validates the configuration and puts the run at (t0, x0).
     pub fn start(&mut self, t0: f64) -> Result<(), ParamError> {
         self.cfg.validate()?;
-        crate::model::check("start time", t0, true, "must be finite")?;
+        sim_base::check("start time", t0, true, "must be finite")?;
         self.car = Arc::new(Car::new(&self.cfg.car));
         let tol = self.tol();
         let mut weight = [1.0; NY];
@@ -608,7 +608,7 @@ impl Sim {
         }
         sim.ode = Dopri5::load(r)?;
         sim.edges = if r.bool()? {
-            Some(EdgeTracker::load(r)?)
+            Some(EdgeTracker::load(&sim.cfg.wave, r)?)
         } else {
             None
         };
@@ -805,12 +805,11 @@ impl Sim {
     fn plant<'a>(
         car: &'a Car,
         edges: &Option<EdgeTracker>,
-        wave: &SquareWave,
         inputs: &Inputs,
         quadrature: bool,
     ) -> Plant<'a> {
         let road = match edges {
-            Some(e) => e.heights(wave).map(Ramp::constant),
+            Some(e) => e.heights().map(Ramp::constant),
             None => inputs.road,
         };
         let ramps = road.iter().chain(&inputs.f_act).any(|r| r.slope != 0.0);
@@ -829,13 +828,7 @@ impl Sim {
     /// A solver step that hands back a too-large trial if a damper reversal
     /// (sign change of u-dot_j) explains it.
     fn solver_step_probed(&mut self, limit: f64, probe: bool) -> Result<(f64, bool), SolverError> {
-        let plant = Self::plant(
-            &self.car,
-            &self.edges,
-            &self.cfg.wave,
-            &self.inputs,
-            self.stats.open,
-        );
+        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
         let (car, sign, skip) = (&self.car, self.du_sign, self.du_skip);
         let step = self.ode.step_probed(&plant, limit, |y| {
             let mut du = [0.0; 4];
@@ -861,13 +854,7 @@ impl Sim {
 
     /// One solver step towards `limit` with the current right-hand side.
     fn solver_step(&mut self, limit: f64) -> Result<f64, SolverError> {
-        let plant = Self::plant(
-            &self.car,
-            &self.edges,
-            &self.cfg.wave,
-            &self.inputs,
-            self.stats.open,
-        );
+        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
         let step = self.ode.step(&plant, limit);
         self.kin = kin_after(step, &plant, self.kin);
         step
@@ -1009,7 +996,7 @@ impl Sim {
     /// Road heights the solver is using now.
     fn solver_road(&self) -> [f64; 4] {
         match &self.edges {
-            Some(e) => e.heights(&self.cfg.wave),
+            Some(e) => e.heights(),
             None => self.inputs.road.map(|r| r.at(self.ode.t)),
         }
     }
@@ -1044,7 +1031,7 @@ impl Sim {
         self.ode.t = brk;
         if let Some(e) = &mut self.edges {
             if e.next_edge() <= brk {
-                e.cross(&self.cfg.wave);
+                e.cross();
                 self.ode.invalidate_rhs();
                 // every edge kicks the wheels alike: start with the step that
                 // worked after the last one instead of being rejected down to it
@@ -1377,13 +1364,7 @@ impl Sim {
         let f0 = *self.ode.derivative().expect("undo keeps f(t0)");
         let j = corners.iter().position(|&c| c).expect("a reversing corner");
         let tol = self.tol();
-        let plant = Self::plant(
-            &self.car,
-            &self.edges,
-            &self.cfg.wave,
-            &self.inputs,
-            self.stats.open,
-        );
+        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
         let mut t_star = t_root;
         let mut extra = Counters::default();
         let (y_star, f_star, max_pre, spurious) = loop {
@@ -1578,13 +1559,7 @@ impl Sim {
         if lands {
             h = span;
         }
-        let plant = Self::plant(
-            &self.car,
-            &self.edges,
-            &self.cfg.wave,
-            &self.inputs,
-            self.stats.open,
-        );
+        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
         let (t0, y0) = (self.ode.t, self.ode.y);
         let y1 = rk4_step(&plant, t0, &y0, h, &mut self.rk4_nfev);
         let t1 = if lands { limit } else { t0 + h };

@@ -7,7 +7,7 @@
 //! stage survive between calls.
 
 use super::{Counters, Rhs, SolverError};
-use crate::blob::{BlobError, Reader, Writer};
+use sim_base::blob::{BlobError, Reader, Writer};
 
 // Butcher tableau of DOPRI5.
 const C2: f64 = 1.0 / 5.0;

@@ -12,20 +12,21 @@
 //!   every call is wrapped in `catch_unwind`;
 //! - [`export_fmi2!`]: the 34 `#[no_mangle]` exports for one model type,
 //!   invoked once in the model's cdylib;
-//! - [`blob`]: the framed, checksummed format of serialized FMU states;
 //! - [`vars`]: the table rows and the ModelVariables generated from them.
+//!
+//! The serialized-state format ([`blob`]), the input [`Ramp`] and
+//! [`ParamError`] come from `sim_base`, which the models share with the glue
+//! without depending on it.
 
-pub mod blob;
 pub mod ffi;
 pub mod instance;
 pub mod log;
-mod ramp;
 pub mod vars;
 
 pub use model_description::{Causality, VarType, Variability};
 use model_description::{CoSimulation, DefaultExperiment, Fmu, Unit};
-pub use ramp::Ramp;
-pub use vars::{Access, ParamError, Var};
+pub use sim_base::{blob, ParamError, Ramp};
+pub use vars::{Access, Var};
 
 use blob::{BlobError, Reader, Writer};
 

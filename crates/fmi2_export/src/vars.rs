@@ -8,6 +8,7 @@
 //! `S` what its outputs read (a snapshot computed once after each change).
 
 use crate::blob::{BlobError, Reader, Writer};
+use crate::ParamError;
 use model_description::{Causality, Initial, VarType, Variability, Variable};
 
 /// How the glue reaches a variable.
@@ -320,26 +321,6 @@ pub fn load_params<C: Default, S>(table: &[Var<C, S>], r: &mut Reader) -> Result
     }
     Ok(cfg)
 }
-
-/// A parameter refused by the table's ranges or by the model's own rules.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
-    pub name: &'static str,
-    pub value: f64,
-    pub rule: String,
-}
-
-impl std::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} = {:?} is invalid: {}",
-            self.name, self.value, self.rule
-        )
-    }
-}
-
-impl std::error::Error for ParamError {}
 
 /// Every parameter within the min/max its row declares.
 pub fn check_ranges<C, S>(table: &[Var<C, S>], cfg: &C) -> Result<(), ParamError> {

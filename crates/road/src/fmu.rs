@@ -176,11 +176,7 @@ impl Model for RoadFmu {
 
     /// Builds the profile (for ISO 8608: draws the phases from the seed).
     fn start(&mut self, t0: f64) -> Result<(), ParamError> {
-        let road = Road::new(self.params.clone()).map_err(|e| ParamError {
-            name: e.name,
-            value: e.value,
-            rule: e.rule.into(),
-        })?;
+        let road = Road::new(self.params.clone())?;
         self.road = Some(road);
         self.t = t0;
         self.steps = 0;

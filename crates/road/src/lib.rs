@@ -28,11 +28,12 @@ pub mod fmu;
 pub mod iso;
 mod params;
 mod rng;
-mod square;
 
-pub use params::{BumpSide, Kind, ParamError, RoadParams, MAX_HARMONICS};
+pub use params::{BumpSide, Kind, RoadParams, MAX_HARMONICS};
 pub use rng::SplitMix64;
-pub use square::Edge;
+use sim_base::square;
+pub use sim_base::square::Edge;
+pub use sim_base::ParamError;
 
 use std::f64::consts::PI;
 

@@ -1,5 +1,7 @@
 //! Road parameters and their validation.
 
+use sim_base::{check, ParamError};
+
 /// Which profile the road generates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -91,34 +93,6 @@ impl Default for RoadParams {
             wheelbase: 3.1,
             track: 3.0,
         }
-    }
-}
-
-/// A parameter that was refused, with its name, value and the rule it broke.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
-    pub name: &'static str,
-    pub value: f64,
-    pub rule: &'static str,
-}
-
-impl std::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} = {:?} is invalid: {}",
-            self.name, self.value, self.rule
-        )
-    }
-}
-
-impl std::error::Error for ParamError {}
-
-fn check(name: &'static str, value: f64, ok: bool, rule: &'static str) -> Result<(), ParamError> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else {
-        Err(ParamError { name, value, rule })
     }
 }
 

@@ -1,4 +1,4 @@
-//! Square wave of SPEC 1.4 (paper Eq. 10), in time:
+//! The square-wave road of paper Eq. 10 (docs/MODEL.md section 4), in time:
 //! z_j(t) = h sq(2 pi f t + psi_j), psi = (0, alpha, beta, alpha + beta) for
 //! (fl, fr, rl, rr), right continuous.
 //!

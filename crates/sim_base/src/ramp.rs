@@ -1,4 +1,5 @@
-//! Input interpolation (FMI 2.0 fmi2SetRealInputDerivatives, order 1).
+//! Input interpolation: a value and a slope (what FMI 2.0 masters give with
+//! fmi2SetRealInputDerivatives, order 1).
 
 use crate::blob::{BlobError, Reader, Writer};
 
