@@ -563,5 +563,5 @@ pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), Str
 
 /// Every parameter within the min/max its row declares.
 pub fn check_ranges(cfg: &Config) -> Result<(), crate::model::ParamError> {
-    fmi2_export::vars::check_ranges(&VARS, cfg).map_err(Into::into)
+    fmi2_export::vars::check_ranges(&VARS, cfg)
 }

@@ -1,0 +1,530 @@
+//! A running simulation of the car: model + road + solver + permanent-regime
+//! statistics (SPEC 1.4-1.6). This is what the FMI layer drives, and what the
+//! native runner and the tests drive directly; it knows nothing of FMI.
+
+use crate::model::{Car, CarParams, Forces, Kinematics, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
+use crate::road::{EdgeTracker, Ramp, SquareWave};
+use crate::solver::{pow_approx, rk4_step, Counters, Dopri5, Rhs, SolverError};
+use sim_base::blob::{BlobError, Reader, Writer};
+use std::cell::Cell;
+use std::sync::Arc;
+
+mod config;
+mod kink;
+mod persist;
+mod plant;
+mod reversal;
+mod sqrt_step;
+mod stats;
+mod step;
+
+use crate::solver::{newton_root, quadratic_roots, quartic};
+pub use config::{Config, Inputs, Method, RoadMode};
+use kink::*;
+pub use plant::NY;
+use plant::*;
+use stats::*;
+pub use stats::{Stats, N_MAX};
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    Param(ParamError),
+    Solver(SolverError),
+    /// more steps in one advance than any sane run needs
+    TooManySteps {
+        t: f64,
+        steps: u64,
+    },
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::Param(e) => e.fmt(f),
+            SimError::Solver(e) => e.fmt(f),
+            SimError::TooManySteps { t, steps } => {
+                write!(
+                    f,
+                    "gave up at t = {t:?} s after {steps} solver steps in one call"
+                )
+            }
+        }
+    }
+}
+
+impl From<ParamError> for SimError {
+    fn from(e: ParamError) -> Self {
+        SimError::Param(e)
+    }
+}
+impl From<SolverError> for SimError {
+    fn from(e: SolverError) -> Self {
+        SimError::Solver(e)
+    }
+}
+
+/// A time within round-off of `t` for a step of about `h`: a step ending
+/// that close to a point ends on it, a root that close to one sits on it.
+fn sliver(h: f64, t: f64) -> f64 {
+    1e-9 * h + 4e-12 * (1.0 + t.abs())
+}
+
+/// Steps one `advance` may take before it gives up: a base, plus what the
+/// tightest sane tolerance needs per simulated second (about 4000 here),
+/// many times over, capped so that no single call blocks a master for long.
+fn max_steps(span: f64) -> u64 {
+    (50_000.0 + 100_000.0 * span.max(0.0)).min(2_000_000.0) as u64
+}
+
+/// A simulation run.
+#[derive(Debug, Clone)]
+pub struct Sim {
+    pub cfg: Config,
+    pub inputs: Inputs,
+    /// shared with the output snapshots, which compute forces from it lazily
+    car: Arc<Car>,
+    ode: Dopri5<NY>,
+    edges: Option<EdgeTracker>,
+    stats: Stats,
+    /// sign of u-dot_j on the current smooth stretch (damper events)
+    du_sign: [bool; 4],
+    /// corners sitting on a reversal: no sign test until the next step ends
+    du_skip: [bool; 4],
+    rk4_nfev: u64,
+    rk4_steps: u64,
+    /// first step size accepted after the last road edge (0: none yet)
+    h_after_edge: f64,
+    edge_pending: bool,
+    /// first r-steps accepted before and after the last reversal (0: none yet)
+    h_pre: f64,
+    h_post: f64,
+    /// the last damper reversal stepped from, for the steps after it
+    kink: KinkGrowth,
+    /// the current time, which the solver may have passed: the state there
+    /// is read from the dense output when asked for (see [`Sim::state_now`])
+    t_now: f64,
+    /// the state at t_now, when `x_now_valid` (kept when the solver is about
+    /// to step on from a point it passed, so that a failed step leaves it)
+    x_now: [f64; NY],
+    x_now_valid: bool,
+    /// the kinematics at the solver's state (ode.y), when known: handed back
+    /// by the last right-hand side of its last step (the FSAL stage is
+    /// evaluated at the new state); none after anything else moved it
+    kin: Option<Kinematics>,
+    /// road heights during the solver's last step
+    road_seg: [f64; 4],
+    /// statistics are taken up to this time
+    tracked_to: f64,
+    /// the inputs changed at the current time: land on the next point
+    inputs_changed: bool,
+    started: bool,
+}
+
+impl Sim {
+    pub fn new(cfg: Config) -> Sim {
+        let car = Arc::new(Car::new(&cfg.car));
+        Sim {
+            car,
+            ode: Dopri5::new(cfg.tolerance, [cfg.tolerance; NY], [1.0; NY]),
+            edges: None,
+            stats: Stats::default(),
+            du_sign: [true; 4],
+            du_skip: [false; 4],
+            rk4_nfev: 0,
+            rk4_steps: 0,
+            h_after_edge: 0.0,
+            edge_pending: false,
+            h_pre: 0.0,
+            h_post: 0.0,
+            kink: KinkGrowth::NONE,
+            t_now: 0.0,
+            x_now: [0.0; NY],
+            x_now_valid: false,
+            kin: None,
+            road_seg: [0.0; 4],
+            tracked_to: 0.0,
+            inputs_changed: false,
+            started: false,
+            inputs: Inputs::default(),
+            cfg,
+        }
+    }
+
+    /// Validates the configuration and puts the run at (t0, x0).
+    pub fn start(&mut self, t0: f64) -> Result<(), ParamError> {
+        self.cfg.validate()?;
+        sim_base::check("start time", t0, true, "must be finite")?;
+        self.car = Arc::new(Car::new(&self.cfg.car));
+        let tol = self.tol();
+        let mut weight = [1.0; NY];
+        weight[Q] = 0.0;
+        weight[PAD] = 0.0;
+        self.ode = Dopri5::new(tol, [tol; NY], weight);
+        let mut y = [0.0; NY];
+        y[..NX].copy_from_slice(&self.cfg.x0);
+        self.ode.reset(t0, y);
+        self.kin = None;
+        self.edges = match self.cfg.road_mode() {
+            RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
+            RoadMode::External => None,
+        };
+        self.stats = Stats::default();
+        self.rk4_nfev = 0;
+        self.rk4_steps = 0;
+        self.h_after_edge = 0.0;
+        self.edge_pending = false;
+        self.h_pre = 0.0;
+        self.h_post = 0.0;
+        self.kink = KinkGrowth::NONE;
+        self.t_now = t0;
+        self.x_now = y;
+        self.x_now_valid = true;
+        self.tracked_to = t0;
+        self.inputs_changed = false;
+        self.road_seg = self.solver_road();
+        self.started = true;
+        if t0 >= self.cfg.stats_t_start {
+            self.open_window();
+        }
+        self.du_sign = self.du_signs();
+        self.du_skip = [false; 4];
+        Ok(())
+    }
+
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    /// Current time (the last communication point).
+    pub fn t(&self) -> f64 {
+        self.t_now
+    }
+
+    /// The solver state at the current time: the step's end, or its dense
+    /// output when the solver has looked ahead (a communication point inside
+    /// a step costs nothing until something is read there).
+    fn state_now(&self) -> [f64; NY] {
+        if self.x_now_valid {
+            self.x_now
+        } else {
+            self.state_at(self.t_now)
+        }
+    }
+
+    /// Mechanical state at the current time (positions, then velocities).
+    pub fn x(&self) -> [f64; NX] {
+        let y = self.state_now();
+        std::array::from_fn(|i| y[i])
+    }
+
+    /// The state at `a` within the solver's last step: its start, its end,
+    /// or its dense output between.
+    fn state_at(&self, a: f64) -> [f64; NY] {
+        if a == self.ode.last_step().0 {
+            *self.ode.step_start_state()
+        } else if a == self.ode.t {
+            self.ode.y
+        } else {
+            self.ode.dense(a)
+        }
+    }
+
+    /// Whether the run is finite: the solver's state. Everything else
+    /// follows from it: the state now and the statistics come from the
+    /// dense output of accepted steps, whose stages are finite (a trial with
+    /// a non-finite stage counts as rejected), and maxima of finite values.
+    pub fn is_finite(&self) -> bool {
+        all_finite(&self.ode.y)
+    }
+
+    /// The solver's tolerance.
+    fn tol(&self) -> f64 {
+        self.cfg.tolerance * TOL_SAFETY
+    }
+
+    pub fn counters(&self) -> Counters {
+        let mut c = self.ode.counters;
+        c.nfev += self.rk4_nfev;
+        c.accepted += self.rk4_steps;
+        c
+    }
+
+    /// New inputs from the master at the current time; the solver keeps its
+    /// step size, and its FSAL stage too if nothing changed.
+    pub fn set_inputs(&mut self, inputs: Inputs) {
+        let same = |a: &[Ramp; 4], b: &[Ramp; 4]| a.iter().zip(b).all(|(x, y)| x.same_signal(y));
+        // the road inputs count only when the road is external
+        let road_used = self.cfg.road_mode() == RoadMode::External;
+        let road_same = !road_used || same(&inputs.road, &self.inputs.road);
+        if !(road_same && same(&inputs.f_act, &self.inputs.f_act)) {
+            self.rewind();
+            self.ode.invalidate_rhs();
+            self.inputs_changed = true;
+        }
+        self.inputs = inputs;
+    }
+
+    /// Road heights at the current time (after the jump, at an edge).
+    pub fn road_now(&self) -> [f64; 4] {
+        if self.ode.t > self.t_now {
+            // inside the solver's last step: the road of that step
+            return self.road_seg;
+        }
+        self.solver_road()
+    }
+
+    fn f_act_now(&self) -> [f64; 4] {
+        self.inputs.f_act.map(|r| r.at(self.t_now))
+    }
+
+    /// The car, shared (for output snapshots).
+    pub fn car(&self) -> &Arc<Car> {
+        &self.car
+    }
+
+    /// Actuator forces applied now.
+    pub fn f_act(&self) -> [f64; 4] {
+        self.f_act_now()
+    }
+
+    /// Forces and accelerations at the current state (for outputs).
+    pub fn forces(&self) -> (Forces, [f64; NX]) {
+        let (road, f_act) = (self.road_now(), self.f_act_now());
+        let mut dx = [0.0; NX];
+        let x = self.x();
+        self.car.rhs(&x, &road, &f_act, &mut dx);
+        (self.car.forces(&x, &road, &f_act), dx)
+    }
+
+    /// The next time the right-hand side changes on its own: a road edge or
+    /// the opening of the statistics window.
+    fn next_break(&self) -> f64 {
+        let mut t = f64::INFINITY;
+        if let Some(e) = &self.edges {
+            t = t.min(e.next_edge());
+        }
+        if !self.stats.open {
+            t = t.min(self.cfg.stats_t_start);
+        }
+        t
+    }
+
+    /// Integrates to `t_end` and makes it the current time.
+    ///
+    /// With the square-wave road and inputs that did not just change, the
+    /// solver takes its own steps (stopping only on road edges, the window
+    /// start and damper reversals) and a communication point inside a step is
+    /// read from the dense output: a master's 1 ms grid then costs no extra
+    /// steps. Otherwise the solver lands on `t_end`. Statistics are taken
+    /// exactly up to `t_end` either way: up to the last step boundary here,
+    /// the rest when they are read ([`Sim::stats`]).
+    #[inline]
+    pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
+        if t_end <= self.t_now {
+            return Ok(());
+        }
+        if self.ode.t >= t_end {
+            // inside the solver's last step already (a fine grid, mostly):
+            // nothing to integrate
+            self.inputs_changed = false;
+            self.arrive(t_end);
+            return Ok(());
+        }
+        self.advance_steps(t_end)
+    }
+
+    /// Makes `t_end`, inside the solver's last step or at its end, the
+    /// current time: the state and the rest of the statistics are read
+    /// there when asked for.
+    #[inline]
+    fn arrive(&mut self, t_end: f64) {
+        self.t_now = t_end;
+        self.x_now_valid = false;
+    }
+
+    /// [`Sim::advance`] when the solver has to step.
+    #[inline(never)]
+    fn advance_steps(&mut self, t_end: f64) -> Result<(), SimError> {
+        let look_ahead = self.cfg.look_ahead
+            && self.cfg.method() == Method::Dopri5
+            && self.edges.is_some()
+            && !self.inputs_changed;
+        self.inputs_changed = false;
+        let mut steps = 0u64;
+        // set at the first step (most calls on a fine grid take none)
+        let mut budget = 0;
+        loop {
+            if self.ode.t >= t_end {
+                self.arrive(t_end);
+                return Ok(());
+            }
+            if !self.x_now_valid && self.ode.t > self.t_now {
+                // the step about to be taken replaces the dense output that
+                // holds the current state: keep it, in case the step fails
+                self.x_now = self.state_now();
+                self.x_now_valid = true;
+            }
+            self.track_to(self.ode.t);
+            steps += 1;
+            if steps == 1 {
+                budget = max_steps(t_end - self.t_now);
+            }
+            if steps > budget {
+                return Err(SimError::TooManySteps {
+                    t: self.ode.t,
+                    steps,
+                });
+            }
+            let brk = self.next_break();
+            let limit = if look_ahead { brk } else { t_end.min(brk) };
+            self.road_seg = self.solver_road();
+            match self.cfg.method() {
+                Method::Dopri5 => self.dopri_step(limit, t_end)?,
+                Method::Rk4 => self.rk4_step(limit)?,
+            }
+            if self.ode.t <= t_end {
+                self.track_to(self.ode.t);
+            }
+            if self.ode.t >= brk {
+                self.cross_break(brk);
+            }
+        }
+    }
+
+    /// Road heights the solver is using now.
+    fn solver_road(&self) -> [f64; 4] {
+        match &self.edges {
+            Some(e) => e.heights(),
+            None => self.inputs.road.map(|r| r.at(self.ode.t)),
+        }
+    }
+
+    /// Back to the current time when the solver has looked ahead and the
+    /// inputs have changed since.
+    fn rewind(&mut self) {
+        if self.ode.t == self.t_now {
+            return;
+        }
+        let t = self.t_now;
+        // the statistics up to now, then the solver back here
+        let x = self.state_now();
+        self.track_to_state(t, &x);
+        self.ode.reset(t, x);
+        self.kin = None;
+        self.x_now = x;
+        self.x_now_valid = true;
+        self.tracked_to = t;
+        if self.edges.is_some() {
+            self.edges = Some(EdgeTracker::new(&self.cfg.wave, t));
+        }
+        if self.stats.open && t < self.cfg.stats_t_start {
+            self.stats = Stats::default();
+        }
+        self.du_sign = self.du_signs();
+        self.du_skip = [false; 4];
+        self.kink = KinkGrowth::NONE;
+    }
+
+    fn cross_break(&mut self, brk: f64) {
+        self.ode.t = brk;
+        if let Some(e) = &mut self.edges {
+            if e.next_edge() <= brk {
+                e.cross();
+                self.ode.invalidate_rhs();
+                // every edge kicks the wheels alike: start with the step that
+                // worked after the last one instead of being rejected down to it
+                if self.h_after_edge > 0.0 {
+                    self.ode.h = self.ode.h.min(self.h_after_edge);
+                }
+                self.kink = KinkGrowth::NONE;
+                self.edge_pending = true;
+            }
+        }
+        if !self.stats.open && brk >= self.cfg.stats_t_start {
+            self.open_window();
+        }
+    }
+}
+
+/// Whether every value is finite: x * 0 is 0 for a finite x and NaN
+/// otherwise, summed in two lanes without an early exit (half the
+/// instructions of an `all` over `is_finite` here).
+#[inline]
+fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
+    let mut lanes = [0.0f64; 2];
+    for (i, x) in v.iter().enumerate() {
+        lanes[i % 2] += x * 0.0;
+    }
+    lanes[0] + lanes[1] == 0.0
+}
+
+/// Internal tolerance relative to the user's: what makes the global error of
+/// a 20 s run stay within 10 x tol (SPEC section 3).
+const TOL_SAFETY: f64 = 1.0;
+
+#[cfg(test)]
+mod tests {
+    use super::{Config, Inputs, Ramp, Sim};
+
+    /// A master that sets an unchanged constant input at every step (new
+    /// anchor time, same signal) changes neither the run nor its cost: the
+    /// solver keeps its look-ahead and its FSAL stage. A changed value does
+    /// restart it.
+    #[test]
+    fn unchanged_inputs_set_again_cost_nothing() {
+        let run = |reset: Option<f64>| {
+            let mut sim = Sim::new(Config::default());
+            sim.start(0.0).unwrap();
+            for k in 1..=2000 {
+                let t = (k - 1) as f64 * 1e-3;
+                if let Some(f) = reset {
+                    // f = 0: the same constant each time; else alternating
+                    let value = f * (k % 2) as f64;
+                    let f_act = [Ramp {
+                        value,
+                        slope: 0.0,
+                        t0: t,
+                    }; 4];
+                    sim.set_inputs(Inputs {
+                        f_act,
+                        ..sim.inputs
+                    });
+                }
+                sim.advance(k as f64 * 1e-3).unwrap();
+            }
+            (sim.x().to_vec(), sim.counters())
+        };
+        let (x_free, c_free) = run(None);
+        let (x_set, c_set) = run(Some(0.0));
+        assert_eq!(x_set, x_free);
+        assert_eq!(c_set, c_free);
+        let (_, c_new) = run(Some(1e-9));
+        assert!(c_new.nfev > c_free.nfev + 1000, "{c_new:?} vs {c_free:?}");
+    }
+
+    /// With the square-wave road, the road inputs are not used: setting
+    /// them, even to a new value at every step, changes neither the run nor
+    /// its cost.
+    #[test]
+    fn unused_road_inputs_cost_nothing() {
+        let run = |set: bool| {
+            let mut sim = Sim::new(Config::default());
+            sim.start(0.0).unwrap();
+            for k in 1..=2000 {
+                if set {
+                    let value = 0.01 * (k % 2) as f64;
+                    let road = [Ramp {
+                        value,
+                        slope: 0.0,
+                        t0: (k - 1) as f64 * 1e-3,
+                    }; 4];
+                    sim.set_inputs(Inputs { road, ..sim.inputs });
+                }
+                sim.advance(k as f64 * 1e-3).unwrap();
+            }
+            (sim.x(), sim.counters())
+        };
+        assert_eq!(run(true), run(false));
+    }
+}

@@ -1,0 +1,319 @@
+//! Damper reversals (roots of u-dot_j): predicted from the last step's
+//! dense output so that a step ends on them, located inside a step that
+//! crossed one, and the sizes of the steps next to them.
+
+use super::*;
+
+/// How far, in steps, the dense output of the last step is extrapolated to
+/// predict a damper reversal. Six, not fewer: the first step after a
+/// reversal is short (see [`kink_step`]), and when the other axle reverses
+/// a few tenths of a millisecond later (as it does on the default road),
+/// a shorter look misses it and the next step is thrown away across it.
+pub(super) const MAX_EXTRAPOLATION: f64 = 6.0;
+
+/// How far past the proposed step, relative to it, a reversal is looked
+/// for: a step that would end within the approach gap before a kink is cut
+/// to end where the gap starts, instead of ending close to the kink and
+/// being rejected by the error the kink adds to it. The gap of
+/// [`approach_gap`] is at most the largest rho of [`APPROACH_RHO`] times a
+/// step; where the last step before the kink is longer than that (a weak
+/// kink), a kink farther out goes unseen until the next step.
+pub(super) const SEARCH_AHEAD: f64 = 1.0 + APPROACH_RHO[APPROACH_RHO.len() - 1];
+
+/// State components that u-dot_j needs (SPEC 1.1): the body angles (for
+/// their cosines), the body velocities and the wheel velocities.
+pub(super) const DU_INDEX: [usize; 9] = [
+    PHI,
+    THETA,
+    Z_S + VEL,
+    PHI + VEL,
+    THETA + VEL,
+    Z_U + VEL,
+    Z_U + 1 + VEL,
+    Z_U + 2 + VEL,
+    Z_U + 3 + VEL,
+];
+
+/// The dense output of the last step, restricted to [`DU_INDEX`], as
+/// polynomials in the step's normalised time s: the root function of the
+/// reversal events, u-dot_j(s), and its slope cost a few multiply-adds each.
+pub(super) struct DuPoly {
+    pub(super) p: [[f64; 5]; 9],
+}
+
+impl DuPoly {
+    fn new(ode: &Dopri5<NY>) -> DuPoly {
+        DuPoly {
+            p: DU_INDEX.map(|i| ode.dense_poly(i)),
+        }
+    }
+
+    /// u-dot_j at s and its slope d/ds. The slope holds the cosines of the
+    /// angles fixed (their rate is second order in the small angles): it
+    /// only steers the Newton iteration, the value is exact.
+    #[inline]
+    fn du(&self, car: &Car, j: usize, s: f64) -> (f64, f64) {
+        let mut x = [0.0; NX];
+        let mut dx = [0.0; NX];
+        for (c, &i) in self.p.iter().zip(&DU_INDEX) {
+            (x[i], dx[i]) = quartic(c, s);
+        }
+        dx[PHI] = x[PHI];
+        dx[THETA] = x[THETA];
+        (car.deflection_rate(&x, j), car.deflection_rate(&dx, j))
+    }
+}
+
+impl Sim {
+    pub(super) fn du_signs(&self) -> [bool; 4] {
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+        du.map(|v| v >= 0.0)
+    }
+
+    /// Damper reversals ahead, so that a step ends on one instead of
+    /// crossing it (a step across a kink is thrown away and redone). From
+    /// the current state, the Newton distance -u-dot_j / u-ddot_j when it is
+    /// short; otherwise the root of the last step's dense output extrapolated
+    /// over [`SEARCH_AHEAD`] times the next `h` (not past `limit`). Returns
+    /// the time to aim the step at, with `true` if that is the reversal
+    /// itself (an earlier point when the kink is farther than the last step
+    /// before it may be, see [`kink_step`]), and the corners already on a
+    /// reversal (within round-off). Nothing when the right-hand side changed
+    /// since that step (edge, new inputs, restart).
+    pub(super) fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
+        let mut now = [false; 4];
+        let (t_old, h_old) = self.ode.last_step();
+        let t = self.ode.t;
+        let reach = (h * SEARCH_AHEAD).min(limit - t);
+        if self.ode.derivative().is_none()
+            || h_old <= 0.0
+            || reach <= 0.0
+            || ((t - t_old) / h_old - 1.0).abs() > 1e-9
+        {
+            return (None, now);
+        }
+        // u-dot_j of the dense output as one quartic in s per corner, with
+        // the cosines of the current angles (they hardly change over a step)
+        let x = &self.ode.y;
+        let kin = self.kin_now();
+        let w = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
+        let (pz, pth, pph) = (
+            self.ode.dense_poly(Z_S + VEL),
+            self.ode.dense_poly(THETA + VEL),
+            self.ode.dense_poly(PHI + VEL),
+        );
+        let tol = self.tol();
+        // closer than a sliver of the next step: on it already
+        let sliver = sliver(h, t);
+        // an extrapolation much beyond the step says little
+        let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
+        // the four corners side by side, coefficient k of corner j at
+        // c[k][j] (so the loops vectorise: 2.5 % fewer instructions per run
+        // than corner by corner), then each corner's value and slope at the
+        // step's end and value at the end of the extrapolation
+        let pu: [[f64; 5]; 4] = std::array::from_fn(|j| self.ode.dense_poly(Z_U + j + VEL));
+        let c: [[f64; 4]; 5] = std::array::from_fn(|k| {
+            std::array::from_fn(|j| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[j][k])
+        });
+        let corner = |j: usize| -> [f64; 5] { std::array::from_fn(|k| c[k][j]) };
+        let mut du_1 = [0.0; 4];
+        let mut slope_1 = [0.0; 4];
+        let mut du_end = [0.0; 4];
+        for j in 0..4 {
+            let cj = corner(j);
+            (du_1[j], slope_1[j]) = quartic(&cj, 1.0);
+            du_end[j] = quartic(&cj, s_end).0;
+        }
+        let mut best: Option<(f64, bool)> = None;
+        for j in 0..4 {
+            if self.du_skip[j] {
+                continue;
+            }
+            // the right corner of an axle whose left one is in the same
+            // state, as on a road alike left and right: the same answer
+            if j % 2 == 1 && self.twin_of_left(j, &corner) {
+                now[j] = now[j - 1];
+                continue;
+            }
+            let (du, slope) = (du_1[j], slope_1[j]);
+            // the Newton distance in t
+            let dt = -du / slope * h_old;
+            if (0.0..=sliver).contains(&dt) {
+                now[j] = true;
+                continue;
+            }
+            let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
+                t + dt
+            } else {
+                if (du_end[j] >= 0.0) == self.du_sign[j] {
+                    continue;
+                }
+                // the root of an extrapolation, to 1e-5 of the last step (a
+                // thousandth of the 1 % of a step within which a landing counts
+                // as on the kink, see `on_reversal`): to round-off, it cost
+                // Newton iterations and changed the statistics by 1e-12
+                let s_tol = (4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old).max(1e-5);
+                let cj = corner(j);
+                let g = |s| quartic(&cj, s);
+                t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
+            };
+            let strength = self.car.reversal_strength(j, slope / h_old);
+            let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
+            let aim = if t_root - t > 1.5 * h_last {
+                // the step towards the kink ends where the kink's error over
+                // it fits, and at least the last step's length before it
+                let sc = kink_allowance(tol, x[Z_U + j + VEL]);
+                let d = approach_gap(strength / sc, t_root - t).max(h_last);
+                (t_root - d, false)
+            } else {
+                (t_root, true)
+            };
+            // past the step's end: only an approach that the step would overrun
+            if t_root > t + h && (aim.1 || aim.0 >= t + h) {
+                continue;
+            }
+            if aim.0 > t && best.is_none_or(|b| aim.0 < b.0) {
+                best = Some(aim);
+            }
+        }
+        (best, now)
+    }
+
+    /// Whether right corner `j` would get the same answer from
+    /// [`Sim::predict_reversal`] as the left one of its axle: the same u-dot
+    /// quartic, sign state, wheel velocity and damper law.
+    pub(super) fn twin_of_left(&self, j: usize, corner: &impl Fn(usize) -> [f64; 5]) -> bool {
+        let i = j - 1;
+        self.du_sign[j] == self.du_sign[i]
+            && self.du_skip[j] == self.du_skip[i]
+            && self.ode.y[Z_U + j + VEL] == self.ode.y[Z_U + i + VEL]
+            && self.car.same_reversal_law(i, j)
+            && corner(j) == corner(i)
+    }
+
+    /// The corners (of those not on a reversal already) whose reversal lies
+    /// just ahead of the current point (the Newton distance dt = -u-dot /
+    /// u-ddot from the state, within a hundredth of the step that would
+    /// follow; or behind it by round-off), the size of that step, and the
+    /// time of the kink. The step is at most `h`, and no more than the
+    /// first step after a kink may be (see [`kink_step`]), less the cost
+    /// of starting dt before the kink: its first stage sees the square-root
+    /// term c sqrt(dt) (c: the term's strength) on the wrong side, weighted
+    /// by b1 h, which adds b1 c sqrt(dt) h to the error.
+    pub(super) fn on_reversal(&self, h: f64) -> ([bool; 4], f64, f64) {
+        let mut on = [false; 4];
+        let t = self.ode.t;
+        let Some(f) = self.ode.derivative() else {
+            return (on, h, t);
+        };
+        let x = &self.ode.y[..NX];
+        let mut du = [0.0; 4];
+        self.car.deflection_rates(x, &mut du);
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.tol();
+        // a root just behind, within round-off of the step's end, was
+        // passed over as sitting there (see `reversal_in`)
+        let (_, h_last) = self.ode.last_step();
+        let behind = sliver(h_last.max(h), t);
+        let (mut h_next, mut t_star) = (h, t);
+        for j in 0..4 {
+            let dt = -du[j] / ddu[j];
+            let c = self.car.reversal_strength(j, ddu[j]);
+            let h_j = h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]));
+            if !self.du_skip[j] && dt >= -behind && dt <= 0.01 * h_j {
+                on[j] = true;
+                let miss = dt.max(0.0);
+                h_next = h_next.min(h_j.min(kink_step_missed(c, tol, x[Z_U + j + VEL], miss)));
+                t_star = t_star.max(t + miss);
+            }
+        }
+        (on, h_next, t_star)
+    }
+
+    /// What the steps after a reversal of `corners` at the current point
+    /// need to know to grow back to `h_ref` (see [`KinkGrowth`]).
+    pub(super) fn kink_growth(&self, corners: [bool; 4], h_ref: f64, t_star: f64) -> KinkGrowth {
+        let Some(f) = self.ode.derivative() else {
+            return KinkGrowth::NONE;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.tol();
+        let c = (0..4).filter(|&j| corners[j]).fold(0.0, |c: f64, j| {
+            let sc = kink_allowance(tol, x[Z_U + j + VEL]);
+            c.max(self.car.reversal_strength(j, ddu[j]) / sc)
+        });
+        KinkGrowth { t_star, c, h_ref }
+    }
+
+    /// The first step from a reversal of `corners` at the current point: at
+    /// most `h`, and no more than [`kink_step`] with the error constant of a
+    /// step that starts on a kink.
+    pub(super) fn first_step_after(&self, corners: [bool; 4], h: f64) -> f64 {
+        let Some(f) = self.ode.derivative() else {
+            return h;
+        };
+        let x = &self.ode.y[..NX];
+        let ddu = self.car.deflection_accels(x, &f[..NX]);
+        let tol = self.tol();
+        (0..4).filter(|&j| corners[j]).fold(h, |h, j| {
+            let c = self.car.reversal_strength(j, ddu[j]);
+            h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]))
+        })
+    }
+
+    /// Earliest root of u-dot_j inside the last step of `ode` (in its own
+    /// independent variable: t, or r next to a reversal), for the corners not
+    /// in `skip` whose sign at the step's end (`du`) differs from the one on
+    /// record; with the corners that reverse there.
+    pub(super) fn reversal_in(
+        &self,
+        ode: &Dopri5<NY>,
+        du: &[f64; 4],
+        skip: &[bool; 4],
+    ) -> Option<(f64, [bool; 4])> {
+        let (r0, h) = ode.last_step();
+        let mut roots = [f64::INFINITY; 4];
+        for j in 0..4 {
+            if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
+                let s = self.reversal_root(ode, j);
+                let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
+                // a root at the very start or end of the step is where it
+                // should be already (a step there would be all round-off)
+                let sliver = sliver(h, r0);
+                if root < r0 + h - sliver && root > r0 + sliver {
+                    roots[j] = root;
+                }
+            }
+        }
+        let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
+        first
+            .is_finite()
+            .then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
+    }
+
+    /// The root of u-dot_j in the last step of `ode`, in its normalised time
+    /// s. Apart from the sign test that calls it (most steps have no root):
+    /// inlined, the dense polynomials it needs were computed on every step.
+    #[inline(never)]
+    pub(super) fn reversal_root(&self, ode: &Dopri5<NY>, j: usize) -> f64 {
+        let (r0, h) = ode.last_step();
+        let p = DuPoly::new(ode);
+        // in the step's normalised time s, to round-off in t
+        let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
+        newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol)
+    }
+
+    /// Signs of u-dot_j at the end of the step. A corner that has just
+    /// reversed (`fresh`) sits on its root, so its sign is not read there but
+    /// after the next step.
+    pub(super) fn update_du_signs(&mut self, fresh: [bool; 4], du: &[f64; 4]) {
+        for j in 0..4 {
+            self.du_skip[j] = fresh[j];
+            if !fresh[j] {
+                self.du_sign[j] = du[j] >= 0.0;
+            }
+        }
+    }
+}

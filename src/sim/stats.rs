@@ -1,0 +1,188 @@
+//! Permanent-regime statistics (docs/MODEL.md section 6): maxima of |x|
+//! found on the dense output, and the RMS of the body acceleration from a
+//! quadrature integrated with the state.
+
+use super::*;
+
+/// Positions whose maxima are tracked (SPEC 1.6): z_s, phi, theta, z_u_fl..rr.
+pub const N_MAX: usize = 7;
+
+/// Permanent-regime statistics (SPEC 1.6).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    pub open: bool,
+    /// max |x| for z_s, phi, theta, z_u_fl..rr
+    pub max: [f64; N_MAX],
+    /// sqrt((1/T) int a_z_s^2 dt)
+    pub a_z_s_rms: f64,
+}
+
+/// State index of each tracked maximum: the first N_MAX states, in order
+/// (track_max_between relies on it).
+pub(super) const MAX_INDEX: [usize; N_MAX] = [Z_S, PHI, THETA, Z_U, Z_U + 1, Z_U + 2, Z_U + 3];
+
+const _: () = {
+    let mut k = 0;
+    while k < N_MAX {
+        assert!(MAX_INDEX[k] == k);
+        k += 1;
+    }
+};
+
+/// Maxima over the last step of `ode` (in its own independent variable):
+/// the end value, and any interior extremum where the velocity of the dense
+/// output changes sign (SPEC 1.6).
+pub(super) fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
+    let (t0, h) = ode.last_step();
+    if h > 0.0 {
+        track_max_between(max, ode, t0, ode.step_start_state(), ode.t, &ode.y);
+    }
+}
+
+/// Maxima over [a, b] inside the last step of `ode` (in its own independent
+/// variable, t or r), from the states `x_a`, `x_b` there: the value at b and
+/// any extremum inside where the velocity changes sign (found on the dense
+/// output).
+pub(super) fn track_max_between(
+    max: &mut [f64; N_MAX],
+    ode: &Dopri5<NY>,
+    a: f64,
+    x_a: &[f64; NY],
+    b: f64,
+    x_b: &[f64; NY],
+) {
+    // the tracked positions are the first N_MAX states (MAX_INDEX), their
+    // velocities VEL later: the values and the sign tests side by side
+    let mut turns = false;
+    for k in 0..N_MAX {
+        max[k] = max[k].max(x_b[k].abs());
+        turns |= (x_a[k + VEL] > 0.0) != (x_b[k + VEL] > 0.0);
+    }
+    if !turns {
+        return;
+    }
+    let (sa, sb) = (ode.normalised(a), ode.normalised(b));
+    // the extremum found for the last position that turned
+    let mut last: Option<(usize, f64)> = None;
+    for (k, &i) in MAX_INDEX.iter().enumerate() {
+        let (v0, v1) = (x_a[i + VEL], x_b[i + VEL]);
+        if (v0 > 0.0) != (v1 > 0.0) {
+            let value = match last {
+                // a wheel moving exactly as the one before (the right wheel
+                // on a road alike left and right): the same extremum
+                Some((j, value))
+                    if (v0, v1) == (x_a[j + VEL], x_b[j + VEL])
+                        && ode.same_dense(i, j)
+                        && ode.same_dense(i + VEL, j + VEL) =>
+                {
+                    value
+                }
+                _ => {
+                    // the velocity's dense output as a quartic in s; the
+                    // extremum's value is flat in the root, so 1e-9 in s is
+                    // far below round-off in the position
+                    let c = ode.dense_poly(i + VEL);
+                    let root = newton_root(|s| quartic(&c, s), sa, sb, v1 > 0.0, 1e-9);
+                    ode.dense_at_s(i, root).abs()
+                }
+            };
+            max[k] = max[k].max(value);
+            last = Some((i, value));
+        } else {
+            last = None;
+        }
+    }
+}
+
+impl Sim {
+    /// The statistics up to the current time: those taken up to the last
+    /// step boundary, and the rest of the way from the dense output.
+    pub fn stats(&self) -> Stats {
+        self.stats_with(&self.state_now())
+    }
+
+    /// The state and the statistics at the current time (one interpolation
+    /// for both, for output snapshots).
+    pub fn x_and_stats(&self) -> ([f64; NX], Stats) {
+        let y = self.state_now();
+        (std::array::from_fn(|i| y[i]), self.stats_with(&y))
+    }
+
+    /// [`Sim::stats`] with the state now, `y`, known.
+    pub(super) fn stats_with(&self, y: &[f64; NY]) -> Stats {
+        let span = self.t_now - self.cfg.stats_t_start;
+        if !self.stats.open || span < 0.0 {
+            return Stats::default();
+        }
+        let mut s = self.stats;
+        let (a, b) = (self.tracked_to, self.t_now);
+        if b > a && self.ode.last_step().1 > 0.0 {
+            track_max_between(&mut s.max, &self.ode, a, &self.state_at(a), b, y);
+        }
+        s.a_z_s_rms = if span > 0.0 {
+            (y[Q] / span).max(0.0).sqrt()
+        } else {
+            0.0
+        };
+        s
+    }
+
+    pub(super) fn open_window(&mut self) {
+        self.stats.open = true;
+        for (m, &i) in self.stats.max.iter_mut().zip(&MAX_INDEX) {
+            *m = self.ode.y[i].abs();
+        }
+        self.ode.y[Q] = 0.0;
+        self.ode.invalidate_rhs();
+        // nothing before the window counts
+        self.tracked_to = self.ode.t;
+    }
+
+    /// Statistics over [tracked_to, b] within the last t-step of the solver.
+    pub(super) fn track_to(&mut self, b: f64) {
+        if b > self.tracked_to && self.stats.open && self.ode.last_step().1 > 0.0 {
+            let x_b = self.state_at(b.min(self.ode.t));
+            self.track_to_state(b, &x_b);
+        }
+        self.tracked_to = self.tracked_to.max(b);
+    }
+
+    /// [`Sim::track_to`] with the state at b known.
+    pub(super) fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
+        let a = self.tracked_to;
+        if b > a {
+            if self.stats.open && self.ode.last_step().1 > 0.0 {
+                let x_a = self.state_at(a);
+                track_max_between(&mut self.stats.max, &self.ode, a, &x_a, b, x_b);
+            }
+            self.tracked_to = b;
+        }
+    }
+
+    /// Maxima over the last RK4 step from the cubic Hermite interpolant of
+    /// position and velocity.
+    pub(super) fn update_max_hermite(&mut self, y0: &[f64; NY], h: f64) {
+        let y1 = self.ode.y;
+        for (k, &i) in MAX_INDEX.iter().enumerate() {
+            let (p0, p1, v0, v1) = (y0[i], y1[i], y0[i + VEL] * h, y1[i + VEL] * h);
+            let mut m = self.stats.max[k].max(p1.abs());
+            // p(s) = h00 p0 + h10 v0 + h01 p1 + h11 v1; p'(s) = A s^2 + B s + C
+            let a = 6.0 * p0 + 3.0 * v0 - 6.0 * p1 + 3.0 * v1;
+            let b = -6.0 * p0 - 4.0 * v0 + 6.0 * p1 - 2.0 * v1;
+            let c = v0;
+            let herm = |s: f64| {
+                let (s2, s3) = (s * s, s * s * s);
+                (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+                    + (s3 - 2.0 * s2 + s) * v0
+                    + (-2.0 * s3 + 3.0 * s2) * p1
+                    + (s3 - s2) * v1
+            };
+            for s in quadratic_roots(a, b, c) {
+                if s > 0.0 && s < 1.0 {
+                    m = m.max(herm(s).abs());
+                }
+            }
+            self.stats.max[k] = m;
+        }
+    }
+}
