@@ -4,7 +4,7 @@
 
 use crate::model::{Car, CarParams, Forces, Kinematics, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
-use crate::solver::{pow_approx, rk4_step, Counters, Dopri5, Rhs, SolverError};
+use crate::solver::{pow_approx, Counters, Dopri5, Rhs, SolverError, Step, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
 use std::cell::Cell;
 use std::sync::Arc;
@@ -17,6 +17,7 @@ mod reversal;
 mod sqrt_step;
 mod stats;
 mod step;
+mod stepper;
 
 use crate::solver::{newton_root, quadratic_roots, quartic};
 pub use config::{Config, Inputs, Method, RoadMode};
@@ -25,6 +26,7 @@ pub use plant::NY;
 use plant::*;
 use stats::*;
 pub use stats::{Stats, N_MAX};
+use stepper::Stepper;
 
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,15 +86,14 @@ pub struct Sim {
     pub inputs: Inputs,
     /// shared with the output snapshots, which compute forces from it lazily
     car: Arc<Car>,
-    ode: Dopri5<NY>,
+    /// the solver, with the kinematics of its state
+    stepper: Stepper,
     edges: Option<EdgeTracker>,
     stats: Stats,
     /// sign of u-dot_j on the current smooth stretch (damper events)
     du_sign: [bool; 4],
     /// corners sitting on a reversal: no sign test until the next step ends
     du_skip: [bool; 4],
-    rk4_nfev: u64,
-    rk4_steps: u64,
     /// first step size accepted after the last road edge (0: none yet)
     h_after_edge: f64,
     edge_pending: bool,
@@ -108,10 +109,6 @@ pub struct Sim {
     /// to step on from a point it passed, so that a failed step leaves it)
     x_now: [f64; NY],
     x_now_valid: bool,
-    /// the kinematics at the solver's state (ode.y), when known: handed back
-    /// by the last right-hand side of its last step (the FSAL stage is
-    /// evaluated at the new state); none after anything else moved it
-    kin: Option<Kinematics>,
     /// road heights during the solver's last step
     road_seg: [f64; 4],
     /// statistics are taken up to this time
@@ -126,13 +123,11 @@ impl Sim {
         let car = Arc::new(Car::new(&cfg.car));
         Sim {
             car,
-            ode: Dopri5::new(cfg.tolerance, [cfg.tolerance; NY], [1.0; NY]),
+            stepper: Stepper::new(cfg.tolerance, [1.0; NY]),
             edges: None,
             stats: Stats::default(),
             du_sign: [true; 4],
             du_skip: [false; 4],
-            rk4_nfev: 0,
-            rk4_steps: 0,
             h_after_edge: 0.0,
             edge_pending: false,
             h_pre: 0.0,
@@ -141,7 +136,6 @@ impl Sim {
             t_now: 0.0,
             x_now: [0.0; NY],
             x_now_valid: false,
-            kin: None,
             road_seg: [0.0; 4],
             tracked_to: 0.0,
             inputs_changed: false,
@@ -160,18 +154,15 @@ impl Sim {
         let mut weight = [1.0; NY];
         weight[Q] = 0.0;
         weight[PAD] = 0.0;
-        self.ode = Dopri5::new(tol, [tol; NY], weight);
+        self.stepper = Stepper::new(tol, weight);
         let mut y = [0.0; NY];
         y[..NX].copy_from_slice(&self.cfg.x0);
-        self.ode.reset(t0, y);
-        self.kin = None;
+        self.stepper.restart(t0, y);
         self.edges = match self.cfg.road_mode() {
             RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
             RoadMode::External => None,
         };
         self.stats = Stats::default();
-        self.rk4_nfev = 0;
-        self.rk4_steps = 0;
         self.h_after_edge = 0.0;
         self.edge_pending = false;
         self.h_pre = 0.0;
@@ -221,12 +212,12 @@ impl Sim {
     /// The state at `a` within the solver's last step: its start, its end,
     /// or its dense output between.
     fn state_at(&self, a: f64) -> [f64; NY] {
-        if a == self.ode.last_step().0 {
-            *self.ode.step_start_state()
-        } else if a == self.ode.t {
-            self.ode.y
+        if a == self.stepper.last_step().0 {
+            *self.stepper.step_start_state()
+        } else if a == self.stepper.t() {
+            *self.stepper.y()
         } else {
-            self.ode.dense(a)
+            self.stepper.dense(a)
         }
     }
 
@@ -235,7 +226,7 @@ impl Sim {
     /// dense output of accepted steps, whose stages are finite (a trial with
     /// a non-finite stage counts as rejected), and maxima of finite values.
     pub fn is_finite(&self) -> bool {
-        all_finite(&self.ode.y)
+        all_finite(self.stepper.y())
     }
 
     /// The solver's tolerance.
@@ -244,10 +235,7 @@ impl Sim {
     }
 
     pub fn counters(&self) -> Counters {
-        let mut c = self.ode.counters;
-        c.nfev += self.rk4_nfev;
-        c.accepted += self.rk4_steps;
-        c
+        self.stepper.work()
     }
 
     /// New inputs from the master at the current time; the solver keeps its
@@ -259,7 +247,7 @@ impl Sim {
         let road_same = !road_used || same(&inputs.road, &self.inputs.road);
         if !(road_same && same(&inputs.f_act, &self.inputs.f_act)) {
             self.rewind();
-            self.ode.invalidate_rhs();
+            self.stepper.invalidate_rhs();
             self.inputs_changed = true;
         }
         self.inputs = inputs;
@@ -267,7 +255,7 @@ impl Sim {
 
     /// Road heights at the current time (after the jump, at an edge).
     pub fn road_now(&self) -> [f64; 4] {
-        if self.ode.t > self.t_now {
+        if self.stepper.t() > self.t_now {
             // inside the solver's last step: the road of that step
             return self.road_seg;
         }
@@ -324,7 +312,7 @@ impl Sim {
         if t_end <= self.t_now {
             return Ok(());
         }
-        if self.ode.t >= t_end {
+        if self.stepper.t() >= t_end {
             // inside the solver's last step already (a fine grid, mostly):
             // nothing to integrate
             self.inputs_changed = false;
@@ -355,24 +343,24 @@ impl Sim {
         // set at the first step (most calls on a fine grid take none)
         let mut budget = 0;
         loop {
-            if self.ode.t >= t_end {
+            if self.stepper.t() >= t_end {
                 self.arrive(t_end);
                 return Ok(());
             }
-            if !self.x_now_valid && self.ode.t > self.t_now {
+            if !self.x_now_valid && self.stepper.t() > self.t_now {
                 // the step about to be taken replaces the dense output that
                 // holds the current state: keep it, in case the step fails
                 self.x_now = self.state_now();
                 self.x_now_valid = true;
             }
-            self.track_to(self.ode.t);
+            self.track_to(self.stepper.t());
             steps += 1;
             if steps == 1 {
                 budget = max_steps(t_end - self.t_now);
             }
             if steps > budget {
                 return Err(SimError::TooManySteps {
-                    t: self.ode.t,
+                    t: self.stepper.t(),
                     steps,
                 });
             }
@@ -383,10 +371,10 @@ impl Sim {
                 Method::Dopri5 => self.dopri_step(limit, t_end)?,
                 Method::Rk4 => self.rk4_step(limit)?,
             }
-            if self.ode.t <= t_end {
-                self.track_to(self.ode.t);
+            if self.stepper.t() <= t_end {
+                self.track_to(self.stepper.t());
             }
-            if self.ode.t >= brk {
+            if self.stepper.t() >= brk {
                 self.cross_break(brk);
             }
         }
@@ -396,22 +384,21 @@ impl Sim {
     fn solver_road(&self) -> [f64; 4] {
         match &self.edges {
             Some(e) => e.heights(),
-            None => self.inputs.road.map(|r| r.at(self.ode.t)),
+            None => self.inputs.road.map(|r| r.at(self.stepper.t())),
         }
     }
 
     /// Back to the current time when the solver has looked ahead and the
     /// inputs have changed since.
     fn rewind(&mut self) {
-        if self.ode.t == self.t_now {
+        if self.stepper.t() == self.t_now {
             return;
         }
         let t = self.t_now;
         // the statistics up to now, then the solver back here
         let x = self.state_now();
         self.track_to_state(t, &x);
-        self.ode.reset(t, x);
-        self.kin = None;
+        self.stepper.restart(t, x);
         self.x_now = x;
         self.x_now_valid = true;
         self.tracked_to = t;
@@ -427,15 +414,16 @@ impl Sim {
     }
 
     fn cross_break(&mut self, brk: f64) {
-        self.ode.t = brk;
+        debug_assert_eq!(self.stepper.t(), brk, "a step never passes its limit");
         if let Some(e) = &mut self.edges {
             if e.next_edge() <= brk {
                 e.cross();
-                self.ode.invalidate_rhs();
+                self.stepper.invalidate_rhs();
                 // every edge kicks the wheels alike: start with the step that
                 // worked after the last one instead of being rejected down to it
                 if self.h_after_edge > 0.0 {
-                    self.ode.h = self.ode.h.min(self.h_after_edge);
+                    self.stepper
+                        .propose(self.stepper.step_proposal().min(self.h_after_edge));
                 }
                 self.kink = KinkGrowth::NONE;
                 self.edge_pending = true;

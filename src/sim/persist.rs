@@ -9,7 +9,7 @@ impl Sim {
         for r in self.inputs.road.iter().chain(&self.inputs.f_act) {
             r.save(w);
         }
-        self.ode.save(w);
+        self.stepper.save(w);
         w.bool(self.edges.is_some());
         if let Some(e) = &self.edges {
             e.save(w);
@@ -20,8 +20,6 @@ impl Sim {
             w.bool(self.du_sign[j]);
             w.bool(self.du_skip[j]);
         }
-        w.u64(self.rk4_nfev);
-        w.u64(self.rk4_steps);
         w.f64(self.h_after_edge);
         w.bool(self.edge_pending);
         w.f64(self.h_pre);
@@ -50,7 +48,7 @@ impl Sim {
                 sim.inputs.f_act[k - 4] = ramp;
             }
         }
-        sim.ode = Dopri5::load(r)?;
+        sim.stepper = Stepper::load(r)?;
         sim.edges = if r.bool()? {
             Some(EdgeTracker::load(&sim.cfg.wave, r)?)
         } else {
@@ -62,8 +60,6 @@ impl Sim {
             sim.du_sign[j] = r.bool()?;
             sim.du_skip[j] = r.bool()?;
         }
-        sim.rk4_nfev = r.u64()?;
-        sim.rk4_steps = r.u64()?;
         sim.h_after_edge = r.f64()?;
         sim.edge_pending = r.bool()?;
         sim.h_pre = r.f64()?;
@@ -99,8 +95,8 @@ impl Sim {
             || !finite(&sim.stats.max)
             || sim.stats.max.iter().any(|&m| m < 0.0)
             || !finite(&sim.road_seg)
-            || sim.ode.t < sim.t_now
-            || sim.tracked_to > sim.ode.t
+            || sim.stepper.t() < sim.t_now
+            || sim.tracked_to > sim.stepper.t()
         {
             return Err(BlobError::Invalid("run state"));
         }

@@ -54,25 +54,10 @@ impl Rhs<NY> for Plant<'_> {
         self.eval(t, y, dy);
     }
 
-    /// Keeps the kinematics of the new state (see [`Sim::kin_now`]).
+    /// Keeps the kinematics of the new state (read by `Stepper::kin`).
     #[inline]
     fn rhs_at_step_end(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
         self.last.set(Some(self.eval(t, y, dy)));
-    }
-}
-
-/// The kinematics at the solver's state after a step with `plant`: those of
-/// its last stage, the FSAL one at the new state (unknown if the step
-/// failed; unchanged if it took none).
-pub(super) fn kin_after(
-    step: Result<f64, SolverError>,
-    plant: &Plant,
-    before: Option<Kinematics>,
-) -> Option<Kinematics> {
-    match step {
-        Ok(h) if h > 0.0 => plant.last.get(),
-        Ok(_) => before,
-        Err(_) => None,
     }
 }
 

@@ -67,7 +67,7 @@ impl DuPoly {
 impl Sim {
     pub(super) fn du_signs(&self) -> [bool; 4] {
         let mut du = [0.0; 4];
-        self.car.deflection_rates(&self.ode.y[..NX], &mut du);
+        self.car.deflection_rates(&self.stepper.y()[..NX], &mut du);
         du.map(|v| v >= 0.0)
     }
 
@@ -83,10 +83,10 @@ impl Sim {
     /// since that step (edge, new inputs, restart).
     pub(super) fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
         let mut now = [false; 4];
-        let (t_old, h_old) = self.ode.last_step();
-        let t = self.ode.t;
+        let (t_old, h_old) = self.stepper.last_step();
+        let t = self.stepper.t();
         let reach = (h * SEARCH_AHEAD).min(limit - t);
-        if self.ode.derivative().is_none()
+        if self.stepper.derivative().is_none()
             || h_old <= 0.0
             || reach <= 0.0
             || ((t - t_old) / h_old - 1.0).abs() > 1e-9
@@ -95,13 +95,13 @@ impl Sim {
         }
         // u-dot_j of the dense output as one quartic in s per corner, with
         // the cosines of the current angles (they hardly change over a step)
-        let x = &self.ode.y;
-        let kin = self.kin_now();
+        let x = self.stepper.y();
+        let kin = self.stepper.kin(&self.car);
         let w = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
         let (pz, pth, pph) = (
-            self.ode.dense_poly(Z_S + VEL),
-            self.ode.dense_poly(THETA + VEL),
-            self.ode.dense_poly(PHI + VEL),
+            self.stepper.dense_poly(Z_S + VEL),
+            self.stepper.dense_poly(THETA + VEL),
+            self.stepper.dense_poly(PHI + VEL),
         );
         let tol = self.tol();
         // closer than a sliver of the next step: on it already
@@ -112,7 +112,7 @@ impl Sim {
         // c[k][j] (so the loops vectorise: 2.5 % fewer instructions per run
         // than corner by corner), then each corner's value and slope at the
         // step's end and value at the end of the extrapolation
-        let pu: [[f64; 5]; 4] = std::array::from_fn(|j| self.ode.dense_poly(Z_U + j + VEL));
+        let pu: [[f64; 5]; 4] = std::array::from_fn(|j| self.stepper.dense_poly(Z_U + j + VEL));
         let c: [[f64; 4]; 5] = std::array::from_fn(|k| {
             std::array::from_fn(|j| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[j][k])
         });
@@ -187,7 +187,7 @@ impl Sim {
         let i = j - 1;
         self.du_sign[j] == self.du_sign[i]
             && self.du_skip[j] == self.du_skip[i]
-            && self.ode.y[Z_U + j + VEL] == self.ode.y[Z_U + i + VEL]
+            && self.stepper.y()[Z_U + j + VEL] == self.stepper.y()[Z_U + i + VEL]
             && self.car.same_reversal_law(i, j)
             && corner(j) == corner(i)
     }
@@ -203,18 +203,18 @@ impl Sim {
     /// by b1 h, which adds b1 c sqrt(dt) h to the error.
     pub(super) fn on_reversal(&self, h: f64) -> ([bool; 4], f64, f64) {
         let mut on = [false; 4];
-        let t = self.ode.t;
-        let Some(f) = self.ode.derivative() else {
+        let t = self.stepper.t();
+        let Some(f) = self.stepper.derivative() else {
             return (on, h, t);
         };
-        let x = &self.ode.y[..NX];
+        let x = &self.stepper.y()[..NX];
         let mut du = [0.0; 4];
         self.car.deflection_rates(x, &mut du);
         let ddu = self.car.deflection_accels(x, &f[..NX]);
         let tol = self.tol();
         // a root just behind, within round-off of the step's end, was
         // passed over as sitting there (see `reversal_in`)
-        let (_, h_last) = self.ode.last_step();
+        let (_, h_last) = self.stepper.last_step();
         let behind = sliver(h_last.max(h), t);
         let (mut h_next, mut t_star) = (h, t);
         for j in 0..4 {
@@ -234,10 +234,10 @@ impl Sim {
     /// What the steps after a reversal of `corners` at the current point
     /// need to know to grow back to `h_ref` (see [`KinkGrowth`]).
     pub(super) fn kink_growth(&self, corners: [bool; 4], h_ref: f64, t_star: f64) -> KinkGrowth {
-        let Some(f) = self.ode.derivative() else {
+        let Some(f) = self.stepper.derivative() else {
             return KinkGrowth::NONE;
         };
-        let x = &self.ode.y[..NX];
+        let x = &self.stepper.y()[..NX];
         let ddu = self.car.deflection_accels(x, &f[..NX]);
         let tol = self.tol();
         let c = (0..4).filter(|&j| corners[j]).fold(0.0, |c: f64, j| {
@@ -251,10 +251,10 @@ impl Sim {
     /// most `h`, and no more than [`kink_step`] with the error constant of a
     /// step that starts on a kink.
     pub(super) fn first_step_after(&self, corners: [bool; 4], h: f64) -> f64 {
-        let Some(f) = self.ode.derivative() else {
+        let Some(f) = self.stepper.derivative() else {
             return h;
         };
-        let x = &self.ode.y[..NX];
+        let x = &self.stepper.y()[..NX];
         let ddu = self.car.deflection_accels(x, &f[..NX]);
         let tol = self.tol();
         (0..4).filter(|&j| corners[j]).fold(h, |h, j| {

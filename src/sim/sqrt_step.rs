@@ -21,8 +21,8 @@ impl Sim {
         h_tentative: f64,
         limit: f64,
     ) -> Result<[bool; 4], SimError> {
-        let (t0, y0) = (self.ode.t, self.ode.y);
-        let f0 = *self.ode.derivative().expect("undo keeps f(t0)");
+        let (t0, y0) = (self.stepper.t(), *self.stepper.y());
+        let f0 = *self.stepper.derivative().expect("undo keeps f(t0)");
         let j = corners.iter().position(|&c| c).expect("a reversing corner");
         let tol = self.tol();
         let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
@@ -42,13 +42,13 @@ impl Sim {
                 sigma0
             };
             let mut w = self
-                .ode
+                .stepper
                 .twin(0.0, y0, f0.map(|v| v * 2.0 * sigma0), h_first);
             let mut first = true;
             let mut max = self.stats.max;
-            while w.t < sigma0 {
-                let hh = w.step(&warp, sigma0)?;
-                if first && w.t < sigma0 {
+            while w.t() < sigma0 {
+                let hh = w.step(&warp, sigma0)?.h;
+                if first && w.t() < sigma0 {
                     self.h_pre = hh;
                 }
                 first = false;
@@ -57,12 +57,15 @@ impl Sim {
                 }
             }
             let mut f = [0.0; NY];
-            plant.rhs(t_star, &w.y, &mut f);
-            w.counters.nfev += 1;
-            extra += w.counters;
+            plant.rhs(t_star, w.y(), &mut f);
+            w.add_work(Counters {
+                nfev: 1,
+                ..Counters::default()
+            });
+            extra += w.counters();
             let mut du = [0.0; 4];
-            self.car.deflection_rates(&w.y[..NX], &mut du);
-            let ddu = self.car.deflection_accels(&w.y[..NX], &f[..NX]);
+            self.car.deflection_rates(&w.y()[..NX], &mut du);
+            let ddu = self.car.deflection_accels(&w.y()[..NX], &f[..NX]);
             let dt = -du[j] / ddu[j];
             let t_new = t_star + dt;
             // a kink missed by dt costs about C |dt|^1.5 (C: the square-root
@@ -71,7 +74,7 @@ impl Sim {
             let matters = dt.is_finite() && strength * dt.abs().powf(1.5) > 0.1 * tol;
             let inside = t_new > t0 && t_new < t0 + 1.5 * h_tentative;
             if !matters || !inside || extra.accepted >= 64 {
-                break (w.y, f, max, matters && !inside);
+                break (*w.y(), f, max, matters && !inside);
             }
             t_star = t_new;
         };
@@ -79,9 +82,8 @@ impl Sim {
         if spurious {
             // the sign change came from an inaccurate trial: no reversal is
             // near; the stretch to t* was integrated all the same
-            self.ode.restart_with(t_star, y_star, f_star);
-            self.kin = None;
-            self.ode.counters += extra;
+            self.stepper.restart_with(t_star, y_star, f_star);
+            self.stepper.add_work(extra);
             return Ok([false; 4]);
         }
         let mut fresh = corners;
@@ -100,24 +102,23 @@ impl Sim {
             } else {
                 r_end
             };
-            let mut w = self.ode.twin(0.0, y_star, [0.0; NY], h_first);
+            let mut w = self.stepper.twin(0.0, y_star, [0.0; NY], h_first);
             let mut first = true;
             let mut r_stop = r_end;
-            while w.t < r_stop {
-                let hh = w.step(&warp, r_stop)?;
-                if first && w.t < r_stop {
+            while w.t() < r_stop {
+                let hh = w.step(&warp, r_stop)?.h;
+                if first && w.t() < r_stop {
                     self.h_post = hh;
                 }
                 first = false;
                 // another corner reversing inside the step: end the stretch on its root
                 let mut du = [0.0; 4];
-                self.car.deflection_rates(&w.y[..NX], &mut du);
+                self.car.deflection_rates(&w.y()[..NX], &mut du);
                 if let Some((r_root, others)) = self.reversal_in(&w, &du, &corners) {
                     w.undo_last_step();
-                    w.h = r_root - w.t;
                     r_stop = r_root;
-                    w.step(&warp, r_stop)?;
-                    if w.t == r_stop {
+                    w.step_to(&warp, r_stop)?;
+                    if w.t() == r_stop {
                         for k in 0..4 {
                             fresh[k] |= others[k];
                         }
@@ -127,24 +128,23 @@ impl Sim {
                     track_max(&mut self.stats.max, &w);
                 }
             }
-            let dtdr = 2.0 * w.t;
-            let t_end = if w.t == r_end {
+            let dtdr = 2.0 * w.t();
+            let t_end = if w.t() == r_end {
                 t_star + span
             } else {
-                t_star + w.t * w.t
+                t_star + w.t() * w.t()
             };
-            let t_end = if span == limit - t_star && w.t == r_end {
+            let t_end = if span == limit - t_star && w.t() == r_end {
                 limit
             } else {
                 t_end
             };
             let f_end = w.derivative().map(|f| f.map(|v| v / dtdr));
-            extra += w.counters;
+            extra += w.counters();
             match f_end {
-                Some(f) if dtdr > 0.0 => self.ode.restart_with(t_end, w.y, f),
-                _ => self.ode.reset(t_end, w.y),
+                Some(f) if dtdr > 0.0 => self.stepper.restart_with(t_end, *w.y(), f),
+                _ => self.stepper.restart(t_end, *w.y()),
             }
-            self.kin = None;
             for k in 0..4 {
                 if corners[k] {
                     fresh[k] = false;
@@ -152,10 +152,9 @@ impl Sim {
                 }
             }
         } else {
-            self.ode.restart_with(t_star, y_star, f_star);
-            self.kin = None;
+            self.stepper.restart_with(t_star, y_star, f_star);
         }
-        self.ode.counters += extra;
+        self.stepper.add_work(extra);
         Ok(fresh)
     }
 }

@@ -35,7 +35,7 @@ const _: () = {
 pub(super) fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {
-        track_max_between(max, ode, t0, ode.step_start_state(), ode.t, &ode.y);
+        track_max_between(max, ode, t0, ode.step_start_state(), ode.t(), ode.y());
     }
 }
 
@@ -116,8 +116,8 @@ impl Sim {
         }
         let mut s = self.stats;
         let (a, b) = (self.tracked_to, self.t_now);
-        if b > a && self.ode.last_step().1 > 0.0 {
-            track_max_between(&mut s.max, &self.ode, a, &self.state_at(a), b, y);
+        if b > a && self.stepper.last_step().1 > 0.0 {
+            track_max_between(&mut s.max, &self.stepper, a, &self.state_at(a), b, y);
         }
         s.a_z_s_rms = if span > 0.0 {
             (y[Q] / span).max(0.0).sqrt()
@@ -130,18 +130,17 @@ impl Sim {
     pub(super) fn open_window(&mut self) {
         self.stats.open = true;
         for (m, &i) in self.stats.max.iter_mut().zip(&MAX_INDEX) {
-            *m = self.ode.y[i].abs();
+            *m = self.stepper.y()[i].abs();
         }
-        self.ode.y[Q] = 0.0;
-        self.ode.invalidate_rhs();
+        self.stepper.set_quadrature(Q, 0.0);
         // nothing before the window counts
-        self.tracked_to = self.ode.t;
+        self.tracked_to = self.stepper.t();
     }
 
     /// Statistics over [tracked_to, b] within the last t-step of the solver.
     pub(super) fn track_to(&mut self, b: f64) {
-        if b > self.tracked_to && self.stats.open && self.ode.last_step().1 > 0.0 {
-            let x_b = self.state_at(b.min(self.ode.t));
+        if b > self.tracked_to && self.stats.open && self.stepper.last_step().1 > 0.0 {
+            let x_b = self.state_at(b.min(self.stepper.t()));
             self.track_to_state(b, &x_b);
         }
         self.tracked_to = self.tracked_to.max(b);
@@ -151,9 +150,9 @@ impl Sim {
     pub(super) fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
         let a = self.tracked_to;
         if b > a {
-            if self.stats.open && self.ode.last_step().1 > 0.0 {
+            if self.stats.open && self.stepper.last_step().1 > 0.0 {
                 let x_a = self.state_at(a);
-                track_max_between(&mut self.stats.max, &self.ode, a, &x_a, b, x_b);
+                track_max_between(&mut self.stats.max, &self.stepper, a, &x_a, b, x_b);
             }
             self.tracked_to = b;
         }
@@ -162,7 +161,7 @@ impl Sim {
     /// Maxima over the last RK4 step from the cubic Hermite interpolant of
     /// position and velocity.
     pub(super) fn update_max_hermite(&mut self, y0: &[f64; NY], h: f64) {
-        let y1 = self.ode.y;
+        let y1 = *self.stepper.y();
         for (k, &i) in MAX_INDEX.iter().enumerate() {
             let (p0, p1, v0, v1) = (y0[i], y1[i], y0[i + VEL] * h, y1[i + VEL] * h);
             let mut m = self.stats.max[k].max(p1.abs());

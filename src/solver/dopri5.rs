@@ -4,7 +4,9 @@
 //! The integrator only ever takes one step at a time and never passes the
 //! limit its caller gives, so the caller can stop on road edges, damper
 //! reversals and communication points; the step-size proposal and the FSAL
-//! stage survive between calls.
+//! stage survive between calls. Its state changes only through its own
+//! operations (step, land, restart, undo), which keep the state, the FSAL
+//! stage, the dense output and the proposal consistent.
 
 use super::{Counters, Rhs, SolverError};
 use sim_base::blob::{BlobError, Reader, Writer};
@@ -134,16 +136,35 @@ fn exp2_approx(y: f64) -> f64 {
     f64::from_bits(((n as i64 + 1023) as u64) << 52) * p
 }
 
+/// Why an accepted step ended where it did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepEnd {
+    /// where the error control put it
+    Controlled,
+    /// exactly on the limit it was given (or already there: no step)
+    OnLimit,
+    /// a trial the error control refused, kept because the caller's probe
+    /// explained its error (an event inside): to be undone after use
+    Probed,
+}
+
+/// An accepted step: its size and why it ended there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    pub h: f64,
+    pub end: StepEnd,
+}
+
 /// Adaptive DOPRI5 state for an `N`-dimensional system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dopri5<const N: usize> {
-    pub t: f64,
-    pub y: [f64; N],
+    t: f64,
+    y: [f64; N],
     /// f(t, y), valid when `fsal` is true
     f: [f64; N],
     fsal: bool,
     /// step-size proposal for the next step
-    pub h: f64,
+    h: f64,
     /// max(err_old, 1e-4)^beta of the PI controller
     facold_beta: f64,
     rtol: f64,
@@ -159,7 +180,7 @@ pub struct Dopri5<const N: usize> {
     /// stages and new state of the current trial step
     k: [[f64; N]; 7],
     y_new: [f64; N],
-    pub counters: Counters,
+    counters: Counters,
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -187,8 +208,52 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
+    /// Current time.
+    #[inline]
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state.
+    #[inline]
+    pub fn y(&self) -> &[f64; N] {
+        &self.y
+    }
+
+    /// The size the next step will try.
+    #[inline]
+    pub fn step_proposal(&self) -> f64 {
+        self.h
+    }
+
+    /// Proposes the size of the next step (the caller knows better, e.g.
+    /// next to an event).
+    #[inline]
+    pub fn propose(&mut self, h: f64) {
+        self.h = h;
+    }
+
+    /// Work done so far.
+    #[inline]
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// Counts work done on this solver's behalf by another (a twin).
+    pub fn add_work(&mut self, c: Counters) {
+        self.counters += c;
+    }
+
+    /// Sets component `i` of the current state (e.g. a quadrature that
+    /// restarts); the FSAL stage is evaluated again, the dense output of the
+    /// last step is left as it was.
+    pub fn set_component(&mut self, i: usize, v: f64) {
+        self.y[i] = v;
+        self.fsal = false;
+    }
+
     /// Restart at (t, y); keeps the step-size proposal unless it is zero.
-    pub fn reset(&mut self, t: f64, y: [f64; N]) {
+    pub fn restart(&mut self, t: f64, y: [f64; N]) {
         self.t = t;
         self.y = y;
         self.fsal = false;
@@ -199,7 +264,7 @@ impl<const N: usize> Dopri5<N> {
 
     /// Restart at (t, y) where f(t, y) = `f` is already known (no evaluation).
     pub fn restart_with(&mut self, t: f64, y: [f64; N], f: [f64; N]) {
-        self.reset(t, y);
+        self.restart(t, y);
         self.f = f;
         self.fsal = true;
     }
@@ -270,13 +335,20 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Takes one accepted step towards `t_limit`, landing on it exactly when
-    /// it is within reach. Returns the size of the step taken.
-    pub fn step(&mut self, sys: &impl Rhs<N>, t_limit: f64) -> Result<f64, SolverError> {
-        self.step_probed(sys, t_limit, |_| false).map(|(h, _)| h)
+    /// it is within reach.
+    pub fn step(&mut self, sys: &impl Rhs<N>, t_limit: f64) -> Result<Step, SolverError> {
+        self.step_probed(sys, t_limit, |_| false)
+    }
+
+    /// One step aimed at `t`: it lands there unless the error control
+    /// refuses a step that long (then [`StepEnd::Controlled`], short of t).
+    pub fn step_to(&mut self, sys: &impl Rhs<N>, t: f64) -> Result<Step, SolverError> {
+        self.h = t - self.t;
+        self.step(sys, t)
     }
 
     /// Like [`Dopri5::step`], but a trial whose error is too large and whose
-    /// end state makes `probe` true is handed back as it is (flag `true`),
+    /// end state makes `probe` true is handed back as it is ([`StepEnd::Probed`]),
     /// with its dense output, instead of being retried smaller: the caller
     /// knows something inside it (an event) that explains the error, and will
     /// undo the step after using its dense output to find the event.
@@ -285,10 +357,13 @@ impl<const N: usize> Dopri5<N> {
         sys: &impl Rhs<N>,
         t_limit: f64,
         probe: impl Fn(&[f64; N]) -> bool,
-    ) -> Result<(f64, bool), SolverError> {
+    ) -> Result<Step, SolverError> {
         let span = t_limit - self.t;
         if span <= 0.0 {
-            return Ok((0.0, false));
+            return Ok(Step {
+                h: 0.0,
+                end: StepEnd::OnLimit,
+            });
         }
         self.ensure_f(sys);
         if self.h <= 0.0 || !self.h.is_finite() {
@@ -328,7 +403,12 @@ impl<const N: usize> Dopri5<N> {
                 } else {
                     h_next
                 };
-                return Ok((h, false));
+                let end = if lands {
+                    StepEnd::OnLimit
+                } else {
+                    StepEnd::Controlled
+                };
+                return Ok(Step { h, end });
             }
             if !err.is_finite() {
                 self.counters.rejected += 1;
@@ -345,7 +425,10 @@ impl<const N: usize> Dopri5<N> {
                 self.f = self.k[6];
                 self.counters.accepted += 1;
                 self.h = h;
-                return Ok((h, true));
+                return Ok(Step {
+                    h,
+                    end: StepEnd::Probed,
+                });
             }
             self.counters.rejected += 1;
             self.h = h * (SAFE * pow_approx(err, -EXPO1)).max(FAC_MIN);

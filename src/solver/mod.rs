@@ -5,7 +5,7 @@ mod dopri5;
 mod rk4;
 mod roots;
 
-pub use dopri5::{pow_approx, Dopri5, ERROR_WEIGHTS, NODES, WEIGHTS};
+pub use dopri5::{pow_approx, Dopri5, Step, StepEnd, ERROR_WEIGHTS, NODES, WEIGHTS};
 pub use rk4::rk4_step;
 pub use roots::{newton_root, quadratic_roots, quartic};
 
