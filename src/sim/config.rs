@@ -129,3 +129,25 @@ pub struct Inputs {
     pub road: [Ramp; 4],
     pub f_act: [Ramp; 4],
 }
+
+impl Inputs {
+    /// Road inputs, then actuator forces.
+    pub(super) fn save(&self, w: &mut Writer) {
+        for r in self.road.iter().chain(&self.f_act) {
+            r.save(w);
+        }
+    }
+
+    pub(super) fn load(r: &mut Reader) -> Result<Inputs, BlobError> {
+        let mut inputs = Inputs::default();
+        for k in 0..8 {
+            let ramp = Ramp::load(r)?;
+            if k < 4 {
+                inputs.road[k] = ramp;
+            } else {
+                inputs.f_act[k - 4] = ramp;
+            }
+        }
+        Ok(inputs)
+    }
+}

@@ -80,6 +80,25 @@ pub(super) const KINK_GROWTH_V: [f64; 21] = [
 ];
 
 impl KinkGrowth {
+    pub(super) fn save(&self, w: &mut Writer) {
+        w.f64(self.t_star);
+        w.f64(self.c);
+        w.f64(self.h_ref);
+    }
+
+    pub(super) fn load(r: &mut Reader) -> Result<KinkGrowth, BlobError> {
+        let k = KinkGrowth {
+            t_star: r.f64()?,
+            c: r.f64()?,
+            h_ref: r.f64()?,
+        };
+        let ok = k.t_star.is_finite() && [k.c, k.h_ref].iter().all(|v| v.is_finite() && *v >= 0.0);
+        if !ok {
+            return Err(BlobError::Invalid("reversal kink"));
+        }
+        Ok(k)
+    }
+
     pub(super) const NONE: KinkGrowth = KinkGrowth {
         t_star: 0.0,
         c: 0.0,

@@ -10,6 +10,8 @@ use std::cell::Cell;
 use std::sync::Arc;
 
 mod config;
+mod edges;
+mod events;
 mod kink;
 mod persist;
 mod plant;
@@ -21,9 +23,12 @@ mod stepper;
 
 use crate::solver::{newton_root, quadratic_roots, quartic};
 pub use config::{Config, Inputs, Method, RoadMode};
+use edges::RoadEdges;
+use events::Indicators;
 use kink::*;
 pub use plant::NY;
 use plant::*;
+use reversal::Reversals;
 use stats::*;
 pub use stats::{Stats, N_MAX};
 use stepper::Stepper;
@@ -79,7 +84,34 @@ fn max_steps(span: f64) -> u64 {
     (50_000.0 + 100_000.0 * span.max(0.0)).min(2_000_000.0) as u64
 }
 
-/// A simulation run.
+/// The current point: the last communication time, which the solver may
+/// have passed, and the state there when known (otherwise it is read from
+/// the dense output when asked for, see [`Sim::state_now`]; it is kept
+/// when the solver is about to step on from a point it passed, so that a
+/// failed step leaves it).
+#[derive(Debug, Clone, Default)]
+struct Now {
+    t: f64,
+    x: Option<[f64; NY]>,
+}
+
+impl Now {
+    fn save(&self, w: &mut Writer, x: &[f64; NY]) {
+        w.f64(self.t);
+        w.f64s(x);
+    }
+
+    fn load(r: &mut Reader) -> Result<Now, BlobError> {
+        let t = r.f64()?;
+        let x: [f64; NY] = r.f64s()?;
+        if !t.is_finite() || !x.iter().all(|v| v.is_finite()) {
+            return Err(BlobError::Invalid("current point"));
+        }
+        Ok(Now { t, x: Some(x) })
+    }
+}
+
+/// A simulation run: the driver of its parts, each of which owns its state.
 #[derive(Debug, Clone)]
 pub struct Sim {
     pub cfg: Config,
@@ -88,31 +120,13 @@ pub struct Sim {
     car: Arc<Car>,
     /// the solver, with the kinematics of its state
     stepper: Stepper,
-    edges: Option<EdgeTracker>,
-    stats: Stats,
-    /// sign of u-dot_j on the current smooth stretch (damper events)
-    du_sign: [bool; 4],
-    /// corners sitting on a reversal: no sign test until the next step ends
-    du_skip: [bool; 4],
-    /// first step size accepted after the last road edge (0: none yet)
-    h_after_edge: f64,
-    edge_pending: bool,
-    /// first r-steps accepted before and after the last reversal (0: none yet)
-    h_pre: f64,
-    h_post: f64,
-    /// the last damper reversal stepped from, for the steps after it
-    kink: KinkGrowth,
-    /// the current time, which the solver may have passed: the state there
-    /// is read from the dense output when asked for (see [`Sim::state_now`])
-    t_now: f64,
-    /// the state at t_now, when `x_now_valid` (kept when the solver is about
-    /// to step on from a point it passed, so that a failed step leaves it)
-    x_now: [f64; NY],
-    x_now_valid: bool,
-    /// road heights during the solver's last step
-    road_seg: [f64; 4],
-    /// statistics are taken up to this time
-    tracked_to: f64,
+    /// the square wave's edges (time events) and the road of the last step
+    road: RoadEdges,
+    /// the statistics window and how far it has been taken
+    stats: Window,
+    /// damper reversals (state events) and the steps next to them
+    reversals: Reversals,
+    now: Now,
     /// the inputs changed at the current time: land on the next point
     inputs_changed: bool,
     started: bool,
@@ -124,20 +138,10 @@ impl Sim {
         Sim {
             car,
             stepper: Stepper::new(cfg.tolerance, [1.0; NY]),
-            edges: None,
-            stats: Stats::default(),
-            du_sign: [true; 4],
-            du_skip: [false; 4],
-            h_after_edge: 0.0,
-            edge_pending: false,
-            h_pre: 0.0,
-            h_post: 0.0,
-            kink: KinkGrowth::NONE,
-            t_now: 0.0,
-            x_now: [0.0; NY],
-            x_now_valid: false,
-            road_seg: [0.0; 4],
-            tracked_to: 0.0,
+            road: RoadEdges::new(None),
+            stats: Window::starting_at(0.0),
+            reversals: Reversals::default(),
+            now: Now::default(),
             inputs_changed: false,
             started: false,
             inputs: Inputs::default(),
@@ -158,28 +162,20 @@ impl Sim {
         let mut y = [0.0; NY];
         y[..NX].copy_from_slice(&self.cfg.x0);
         self.stepper.restart(t0, y);
-        self.edges = match self.cfg.road_mode() {
+        self.road = RoadEdges::new(match self.cfg.road_mode() {
             RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
             RoadMode::External => None,
-        };
-        self.stats = Stats::default();
-        self.h_after_edge = 0.0;
-        self.edge_pending = false;
-        self.h_pre = 0.0;
-        self.h_post = 0.0;
-        self.kink = KinkGrowth::NONE;
-        self.t_now = t0;
-        self.x_now = y;
-        self.x_now_valid = true;
-        self.tracked_to = t0;
+        });
+        self.stats = Window::starting_at(t0);
+        self.reversals = Reversals::default();
+        self.now = Now { t: t0, x: Some(y) };
         self.inputs_changed = false;
-        self.road_seg = self.solver_road();
+        self.road.seg = self.solver_road();
         self.started = true;
         if t0 >= self.cfg.stats_t_start {
             self.open_window();
         }
-        self.du_sign = self.du_signs();
-        self.du_skip = [false; 4];
+        self.reversals.du = Indicators::of(&self.du_now());
         Ok(())
     }
 
@@ -189,18 +185,14 @@ impl Sim {
 
     /// Current time (the last communication point).
     pub fn t(&self) -> f64 {
-        self.t_now
+        self.now.t
     }
 
     /// The solver state at the current time: the step's end, or its dense
     /// output when the solver has looked ahead (a communication point inside
     /// a step costs nothing until something is read there).
     fn state_now(&self) -> [f64; NY] {
-        if self.x_now_valid {
-            self.x_now
-        } else {
-            self.state_at(self.t_now)
-        }
+        self.now.x.unwrap_or_else(|| self.state_at(self.now.t))
     }
 
     /// Mechanical state at the current time (positions, then velocities).
@@ -255,15 +247,15 @@ impl Sim {
 
     /// Road heights at the current time (after the jump, at an edge).
     pub fn road_now(&self) -> [f64; 4] {
-        if self.stepper.t() > self.t_now {
+        if self.stepper.t() > self.now.t {
             // inside the solver's last step: the road of that step
-            return self.road_seg;
+            return self.road.seg;
         }
         self.solver_road()
     }
 
     fn f_act_now(&self) -> [f64; 4] {
-        self.inputs.f_act.map(|r| r.at(self.t_now))
+        self.inputs.f_act.map(|r| r.at(self.now.t))
     }
 
     /// The car, shared (for output snapshots).
@@ -289,7 +281,7 @@ impl Sim {
     /// the opening of the statistics window.
     fn next_break(&self) -> f64 {
         let mut t = f64::INFINITY;
-        if let Some(e) = &self.edges {
+        if let Some(e) = &self.road.edges {
             t = t.min(e.next_edge());
         }
         if !self.stats.open {
@@ -309,7 +301,7 @@ impl Sim {
     /// the rest when they are read ([`Sim::stats`]).
     #[inline]
     pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
-        if t_end <= self.t_now {
+        if t_end <= self.now.t {
             return Ok(());
         }
         if self.stepper.t() >= t_end {
@@ -327,8 +319,8 @@ impl Sim {
     /// there when asked for.
     #[inline]
     fn arrive(&mut self, t_end: f64) {
-        self.t_now = t_end;
-        self.x_now_valid = false;
+        self.now.t = t_end;
+        self.now.x = None;
     }
 
     /// [`Sim::advance`] when the solver has to step.
@@ -336,7 +328,7 @@ impl Sim {
     fn advance_steps(&mut self, t_end: f64) -> Result<(), SimError> {
         let look_ahead = self.cfg.look_ahead
             && self.cfg.method() == Method::Dopri5
-            && self.edges.is_some()
+            && self.road.edges.is_some()
             && !self.inputs_changed;
         self.inputs_changed = false;
         let mut steps = 0u64;
@@ -347,16 +339,15 @@ impl Sim {
                 self.arrive(t_end);
                 return Ok(());
             }
-            if !self.x_now_valid && self.stepper.t() > self.t_now {
+            if self.now.x.is_none() && self.stepper.t() > self.now.t {
                 // the step about to be taken replaces the dense output that
                 // holds the current state: keep it, in case the step fails
-                self.x_now = self.state_now();
-                self.x_now_valid = true;
+                self.now.x = Some(self.state_now());
             }
             self.track_to(self.stepper.t());
             steps += 1;
             if steps == 1 {
-                budget = max_steps(t_end - self.t_now);
+                budget = max_steps(t_end - self.now.t);
             }
             if steps > budget {
                 return Err(SimError::TooManySteps {
@@ -366,7 +357,7 @@ impl Sim {
             }
             let brk = self.next_break();
             let limit = if look_ahead { brk } else { t_end.min(brk) };
-            self.road_seg = self.solver_road();
+            self.road.seg = self.solver_road();
             match self.cfg.method() {
                 Method::Dopri5 => self.dopri_step(limit, t_end)?,
                 Method::Rk4 => self.rk4_step(limit)?,
@@ -382,7 +373,7 @@ impl Sim {
 
     /// Road heights the solver is using now.
     fn solver_road(&self) -> [f64; 4] {
-        match &self.edges {
+        match &self.road.edges {
             Some(e) => e.heights(),
             None => self.inputs.road.map(|r| r.at(self.stepper.t())),
         }
@@ -391,42 +382,40 @@ impl Sim {
     /// Back to the current time when the solver has looked ahead and the
     /// inputs have changed since.
     fn rewind(&mut self) {
-        if self.stepper.t() == self.t_now {
+        if self.stepper.t() == self.now.t {
             return;
         }
-        let t = self.t_now;
+        let t = self.now.t;
         // the statistics up to now, then the solver back here
         let x = self.state_now();
         self.track_to_state(t, &x);
         self.stepper.restart(t, x);
-        self.x_now = x;
-        self.x_now_valid = true;
-        self.tracked_to = t;
-        if self.edges.is_some() {
-            self.edges = Some(EdgeTracker::new(&self.cfg.wave, t));
+        self.now.x = Some(x);
+        self.stats.tracked_to = t;
+        if self.road.edges.is_some() {
+            self.road.edges = Some(EdgeTracker::new(&self.cfg.wave, t));
         }
         if self.stats.open && t < self.cfg.stats_t_start {
-            self.stats = Stats::default();
+            self.stats.close();
         }
-        self.du_sign = self.du_signs();
-        self.du_skip = [false; 4];
-        self.kink = KinkGrowth::NONE;
+        self.reversals.du = Indicators::of(&self.du_now());
+        self.reversals.kink = KinkGrowth::NONE;
     }
 
     fn cross_break(&mut self, brk: f64) {
         debug_assert_eq!(self.stepper.t(), brk, "a step never passes its limit");
-        if let Some(e) = &mut self.edges {
+        if let Some(e) = &mut self.road.edges {
             if e.next_edge() <= brk {
                 e.cross();
                 self.stepper.invalidate_rhs();
                 // every edge kicks the wheels alike: start with the step that
                 // worked after the last one instead of being rejected down to it
-                if self.h_after_edge > 0.0 {
+                if self.road.h_after > 0.0 {
                     self.stepper
-                        .propose(self.stepper.step_proposal().min(self.h_after_edge));
+                        .propose(self.stepper.step_proposal().min(self.road.h_after));
                 }
-                self.kink = KinkGrowth::NONE;
-                self.edge_pending = true;
+                self.reversals.kink = KinkGrowth::NONE;
+                self.road.pending = true;
             }
         }
         if !self.stats.open && brk >= self.cfg.stats_t_start {

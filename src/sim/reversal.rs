@@ -4,6 +4,54 @@
 
 use super::*;
 
+/// What the run keeps of the damper reversals between steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Reversals {
+    /// the sign of each u-dot_j on the current smooth stretch
+    pub(super) du: Indicators<4>,
+    /// the last reversal stepped from, for the steps after it
+    pub(super) kink: KinkGrowth,
+    /// first r-steps accepted before and after the last reversal, with
+    /// `sqrt_substitution` (0: none yet)
+    pub(super) h_pre: f64,
+    pub(super) h_post: f64,
+}
+
+impl Default for Reversals {
+    fn default() -> Self {
+        Reversals {
+            du: Indicators::default(),
+            kink: KinkGrowth::NONE,
+            h_pre: 0.0,
+            h_post: 0.0,
+        }
+    }
+}
+
+impl Reversals {
+    pub(super) fn save(&self, w: &mut Writer) {
+        self.du.save(w);
+        self.kink.save(w);
+        w.f64(self.h_pre);
+        w.f64(self.h_post);
+    }
+
+    pub(super) fn load(r: &mut Reader) -> Result<Reversals, BlobError> {
+        let du = Indicators::load(r)?;
+        let kink = KinkGrowth::load(r)?;
+        let (h_pre, h_post) = (r.f64()?, r.f64()?);
+        if !(h_pre.is_finite() && h_pre >= 0.0 && h_post.is_finite() && h_post >= 0.0) {
+            return Err(BlobError::Invalid("reversal step sizes"));
+        }
+        Ok(Reversals {
+            du,
+            kink,
+            h_pre,
+            h_post,
+        })
+    }
+}
+
 /// How far, in steps, the dense output of the last step is extrapolated to
 /// predict a damper reversal. Six, not fewer: the first step after a
 /// reversal is short (see [`kink_step`]), and when the other axle reverses
@@ -65,10 +113,11 @@ impl DuPoly {
 }
 
 impl Sim {
-    pub(super) fn du_signs(&self) -> [bool; 4] {
+    /// The indicators of the damper reversals at the solver's state: u-dot_j.
+    pub(super) fn du_now(&self) -> [f64; 4] {
         let mut du = [0.0; 4];
         self.car.deflection_rates(&self.stepper.y()[..NX], &mut du);
-        du.map(|v| v >= 0.0)
+        du
     }
 
     /// Damper reversals ahead, so that a step ends on one instead of
@@ -127,7 +176,7 @@ impl Sim {
         }
         let mut best: Option<(f64, bool)> = None;
         for j in 0..4 {
-            if self.du_skip[j] {
+            if self.reversals.du.skip[j] {
                 continue;
             }
             // the right corner of an axle whose left one is in the same
@@ -146,7 +195,7 @@ impl Sim {
             let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
                 t + dt
             } else {
-                if (du_end[j] >= 0.0) == self.du_sign[j] {
+                if (du_end[j] >= 0.0) == self.reversals.du.sign[j] {
                     continue;
                 }
                 // the root of an extrapolation, to 1e-5 of the last step (a
@@ -156,7 +205,7 @@ impl Sim {
                 let s_tol = (4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old).max(1e-5);
                 let cj = corner(j);
                 let g = |s| quartic(&cj, s);
-                t_old + newton_root(g, 1.0, s_end, !self.du_sign[j], s_tol) * h_old
+                t_old + newton_root(g, 1.0, s_end, !self.reversals.du.sign[j], s_tol) * h_old
             };
             let strength = self.car.reversal_strength(j, slope / h_old);
             let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
@@ -185,8 +234,8 @@ impl Sim {
     /// quartic, sign state, wheel velocity and damper law.
     pub(super) fn twin_of_left(&self, j: usize, corner: &impl Fn(usize) -> [f64; 5]) -> bool {
         let i = j - 1;
-        self.du_sign[j] == self.du_sign[i]
-            && self.du_skip[j] == self.du_skip[i]
+        self.reversals.du.sign[j] == self.reversals.du.sign[i]
+            && self.reversals.du.skip[j] == self.reversals.du.skip[i]
             && self.stepper.y()[Z_U + j + VEL] == self.stepper.y()[Z_U + i + VEL]
             && self.car.same_reversal_law(i, j)
             && corner(j) == corner(i)
@@ -221,7 +270,7 @@ impl Sim {
             let dt = -du[j] / ddu[j];
             let c = self.car.reversal_strength(j, ddu[j]);
             let h_j = h.min(kink_step(KINK_START, c, tol, x[Z_U + j + VEL]));
-            if !self.du_skip[j] && dt >= -behind && dt <= 0.01 * h_j {
+            if !self.reversals.du.skip[j] && dt >= -behind && dt <= 0.01 * h_j {
                 on[j] = true;
                 let miss = dt.max(0.0);
                 h_next = h_next.min(h_j.min(kink_step_missed(c, tol, x[Z_U + j + VEL], miss)));
@@ -273,24 +322,9 @@ impl Sim {
         du: &[f64; 4],
         skip: &[bool; 4],
     ) -> Option<(f64, [bool; 4])> {
-        let (r0, h) = ode.last_step();
-        let mut roots = [f64::INFINITY; 4];
-        for j in 0..4 {
-            if !skip[j] && !self.du_skip[j] && (du[j] >= 0.0) != self.du_sign[j] {
-                let s = self.reversal_root(ode, j);
-                let root = if s >= 1.0 { r0 + h } else { r0 + s * h };
-                // a root at the very start or end of the step is where it
-                // should be already (a step there would be all round-off)
-                let sliver = sliver(h, r0);
-                if root < r0 + h - sliver && root > r0 + sliver {
-                    roots[j] = root;
-                }
-            }
-        }
-        let first = roots.iter().copied().fold(f64::INFINITY, f64::min);
-        first
-            .is_finite()
-            .then(|| (first, roots.map(|r| r <= first + 1e-9 * h)))
+        self.reversals
+            .du
+            .first_root(ode, du, skip, |j| self.reversal_root(ode, j))
     }
 
     /// The root of u-dot_j in the last step of `ode`, in its normalised time
@@ -302,18 +336,17 @@ impl Sim {
         let p = DuPoly::new(ode);
         // in the step's normalised time s, to round-off in t
         let s_tol = 4.0 * f64::EPSILON * (r0 + h).abs().max(1.0) / h;
-        newton_root(|s| p.du(&self.car, j, s), 0.0, 1.0, !self.du_sign[j], s_tol)
+        newton_root(
+            |s| p.du(&self.car, j, s),
+            0.0,
+            1.0,
+            !self.reversals.du.sign[j],
+            s_tol,
+        )
     }
 
-    /// Signs of u-dot_j at the end of the step. A corner that has just
-    /// reversed (`fresh`) sits on its root, so its sign is not read there but
-    /// after the next step.
+    /// Signs of u-dot_j at the end of the step (see [`Indicators::update`]).
     pub(super) fn update_du_signs(&mut self, fresh: [bool; 4], du: &[f64; 4]) {
-        for j in 0..4 {
-            self.du_skip[j] = fresh[j];
-            if !fresh[j] {
-                self.du_sign[j] = du[j] >= 0.0;
-            }
-        }
+        self.reversals.du.update(fresh, du);
     }
 }

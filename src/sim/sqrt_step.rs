@@ -25,7 +25,7 @@ impl Sim {
         let f0 = *self.stepper.derivative().expect("undo keeps f(t0)");
         let j = corners.iter().position(|&c| c).expect("a reversing corner");
         let tol = self.tol();
-        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
+        let plant = Self::plant(&self.car, &self.road.edges, &self.inputs, self.stats.open);
         let mut t_star = t_root;
         let mut extra = Counters::default();
         let (y_star, f_star, max_pre, spurious) = loop {
@@ -36,8 +36,8 @@ impl Sim {
                 sigma0,
                 pre: true,
             };
-            let h_first = if self.h_pre > 0.0 {
-                self.h_pre.min(sigma0)
+            let h_first = if self.reversals.h_pre > 0.0 {
+                self.reversals.h_pre.min(sigma0)
             } else {
                 sigma0
             };
@@ -49,7 +49,7 @@ impl Sim {
             while w.t() < sigma0 {
                 let hh = w.step(&warp, sigma0)?.h;
                 if first && w.t() < sigma0 {
-                    self.h_pre = hh;
+                    self.reversals.h_pre = hh;
                 }
                 first = false;
                 if self.stats.open {
@@ -97,8 +97,8 @@ impl Sim {
                 sigma0: 0.0,
                 pre: false,
             };
-            let h_first = if self.h_post > 0.0 {
-                self.h_post.min(r_end)
+            let h_first = if self.reversals.h_post > 0.0 {
+                self.reversals.h_post.min(r_end)
             } else {
                 r_end
             };
@@ -108,7 +108,7 @@ impl Sim {
             while w.t() < r_stop {
                 let hh = w.step(&warp, r_stop)?.h;
                 if first && w.t() < r_stop {
-                    self.h_post = hh;
+                    self.reversals.h_post = hh;
                 }
                 first = false;
                 // another corner reversing inside the step: end the stretch on its root
@@ -148,7 +148,7 @@ impl Sim {
             for k in 0..4 {
                 if corners[k] {
                     fresh[k] = false;
-                    self.du_sign[k] = !self.du_sign[k];
+                    self.reversals.du.sign[k] = !self.reversals.du.sign[k];
                 }
             }
         } else {

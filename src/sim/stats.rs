@@ -17,6 +17,53 @@ pub struct Stats {
     pub a_z_s_rms: f64,
 }
 
+/// The statistics window as the run keeps it: whether it is open, the
+/// maxima taken so far, and up to which time they are taken (the RMS comes
+/// from the quadrature in the solver's state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Window {
+    pub(super) open: bool,
+    pub(super) max: [f64; N_MAX],
+    pub(super) tracked_to: f64,
+}
+
+impl Window {
+    /// Closed, nothing taken, at t.
+    pub(super) fn starting_at(t: f64) -> Window {
+        Window {
+            open: false,
+            max: [0.0; N_MAX],
+            tracked_to: t,
+        }
+    }
+
+    /// Closed again (the run went back before the window's start).
+    pub(super) fn close(&mut self) {
+        self.open = false;
+        self.max = [0.0; N_MAX];
+    }
+
+    pub(super) fn save(&self, w: &mut Writer) {
+        w.bool(self.open);
+        w.f64s(&self.max);
+        w.f64(self.tracked_to);
+    }
+
+    pub(super) fn load(r: &mut Reader) -> Result<Window, BlobError> {
+        let open = r.bool()?;
+        let max: [f64; N_MAX] = r.f64s()?;
+        let tracked_to = r.f64()?;
+        if !max.iter().all(|m| m.is_finite() && *m >= 0.0) || !tracked_to.is_finite() {
+            return Err(BlobError::Invalid("statistics"));
+        }
+        Ok(Window {
+            open,
+            max,
+            tracked_to,
+        })
+    }
+}
+
 /// State index of each tracked maximum: the first N_MAX states, in order
 /// (track_max_between relies on it).
 pub(super) const MAX_INDEX: [usize; N_MAX] = [Z_S, PHI, THETA, Z_U, Z_U + 1, Z_U + 2, Z_U + 3];
@@ -110,12 +157,16 @@ impl Sim {
 
     /// [`Sim::stats`] with the state now, `y`, known.
     pub(super) fn stats_with(&self, y: &[f64; NY]) -> Stats {
-        let span = self.t_now - self.cfg.stats_t_start;
+        let span = self.now.t - self.cfg.stats_t_start;
         if !self.stats.open || span < 0.0 {
             return Stats::default();
         }
-        let mut s = self.stats;
-        let (a, b) = (self.tracked_to, self.t_now);
+        let mut s = Stats {
+            open: true,
+            max: self.stats.max,
+            a_z_s_rms: 0.0,
+        };
+        let (a, b) = (self.stats.tracked_to, self.now.t);
         if b > a && self.stepper.last_step().1 > 0.0 {
             track_max_between(&mut s.max, &self.stepper, a, &self.state_at(a), b, y);
         }
@@ -134,27 +185,27 @@ impl Sim {
         }
         self.stepper.set_quadrature(Q, 0.0);
         // nothing before the window counts
-        self.tracked_to = self.stepper.t();
+        self.stats.tracked_to = self.stepper.t();
     }
 
     /// Statistics over [tracked_to, b] within the last t-step of the solver.
     pub(super) fn track_to(&mut self, b: f64) {
-        if b > self.tracked_to && self.stats.open && self.stepper.last_step().1 > 0.0 {
+        if b > self.stats.tracked_to && self.stats.open && self.stepper.last_step().1 > 0.0 {
             let x_b = self.state_at(b.min(self.stepper.t()));
             self.track_to_state(b, &x_b);
         }
-        self.tracked_to = self.tracked_to.max(b);
+        self.stats.tracked_to = self.stats.tracked_to.max(b);
     }
 
     /// [`Sim::track_to`] with the state at b known.
     pub(super) fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
-        let a = self.tracked_to;
+        let a = self.stats.tracked_to;
         if b > a {
             if self.stats.open && self.stepper.last_step().1 > 0.0 {
                 let x_a = self.state_at(a);
                 track_max_between(&mut self.stats.max, &self.stepper, a, &x_a, b, x_b);
             }
-            self.tracked_to = b;
+            self.stats.tracked_to = b;
         }
     }
 

@@ -10,8 +10,8 @@ impl Sim {
         limit: f64,
         probe: bool,
     ) -> Result<Step, SolverError> {
-        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
-        let (car, sign, skip) = (&self.car, self.du_sign, self.du_skip);
+        let plant = Self::plant(&self.car, &self.road.edges, &self.inputs, self.stats.open);
+        let (car, sign, skip) = (&self.car, self.reversals.du.sign, self.reversals.du.skip);
         self.stepper.step_probed(&plant, limit, |y| {
             let mut du = [0.0; 4];
             probe && {
@@ -23,24 +23,24 @@ impl Sim {
 
     /// One solver step towards `limit` with the current right-hand side.
     pub(super) fn solver_step(&mut self, limit: f64) -> Result<Step, SolverError> {
-        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
+        let plant = Self::plant(&self.car, &self.road.edges, &self.inputs, self.stats.open);
         self.stepper.step(&plant, limit)
     }
 
     /// One solver step aimed at `t`, with the current right-hand side.
     pub(super) fn solver_step_to(&mut self, t: f64) -> Result<Step, SolverError> {
-        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
+        let plant = Self::plant(&self.car, &self.road.edges, &self.inputs, self.stats.open);
         self.stepper.step_to(&plant, t)
     }
 
     pub(super) fn dopri_step(&mut self, limit: f64, t_end: f64) -> Result<(), SimError> {
         // after a reversal, grow the steps as fast as its kink allows
-        if self.kink.c > 0.0 {
-            let h = self.kink.step(self.stepper.t());
-            if h >= self.kink.h_ref {
+        if self.reversals.kink.c > 0.0 {
+            let h = self.reversals.kink.step(self.stepper.t());
+            if h >= self.reversals.kink.h_ref {
                 self.stepper
-                    .propose(self.stepper.step_proposal().max(self.kink.h_ref));
-                self.kink = KinkGrowth::NONE;
+                    .propose(self.stepper.step_proposal().max(self.reversals.kink.h_ref));
+                self.reversals.kink = KinkGrowth::NONE;
             } else {
                 self.stepper.propose(self.stepper.step_proposal().max(h));
             }
@@ -52,7 +52,7 @@ impl Sim {
         let mut landing = false;
         if self.cfg.damper_events && !self.cfg.sqrt_substitution {
             let (aim, now) = self.predict_reversal(h_proposal, limit);
-            for (skip, on) in self.du_skip.iter_mut().zip(now) {
+            for (skip, on) in self.reversals.du.skip.iter_mut().zip(now) {
                 *skip |= on;
             }
             if let Some((t_aim, on_kink)) = aim {
@@ -82,9 +82,9 @@ impl Sim {
             du = self.stepper.kin(&self.car).du;
             reversal = self.reversal_in(&self.stepper, &du, &[false; 4]);
         }
-        if self.edge_pending && self.stepper.t() < limit {
-            self.h_after_edge = h_taken;
-            self.edge_pending = false;
+        if self.road.pending && self.stepper.t() < limit {
+            self.road.h_after = h_taken;
+            self.road.pending = false;
         }
         let mut fresh = [false; 4];
         if landing && reversal.is_none() && self.stepper.t() == limit {
@@ -93,7 +93,7 @@ impl Sim {
             if on.iter().any(|&f| f) {
                 fresh = on;
                 self.stepper.propose(h_next);
-                self.kink = self.kink_growth(on, h_ref, t_star);
+                self.reversals.kink = self.kink_growth(on, h_ref, t_star);
             }
         }
         if self.cfg.damper_events {
@@ -114,7 +114,7 @@ impl Sim {
                 if self.cfg.sqrt_substitution {
                     let limit = limit.min(t_end);
                     fresh = self.cross_reversal(t_root, corners, h_tentative, limit)?;
-                    self.tracked_to = self.stepper.t();
+                    self.stats.tracked_to = self.stepper.t();
                     self.stepper.propose(h_proposal);
                     du = self.stepper.kin(&self.car).du;
                     self.update_du_signs(fresh, &du);
@@ -126,7 +126,7 @@ impl Sim {
                     fresh = corners;
                     let h_ref = self.stepper.step_proposal().max(h_proposal);
                     self.stepper.propose(self.first_step_after(corners, h_ref));
-                    self.kink = self.kink_growth(corners, h_ref, self.stepper.t());
+                    self.reversals.kink = self.kink_growth(corners, h_ref, self.stepper.t());
                 }
                 du = self.stepper.kin(&self.car).du;
             }
@@ -138,12 +138,12 @@ impl Sim {
     }
 
     pub(super) fn rk4_step(&mut self, limit: f64) -> Result<(), SimError> {
-        let plant = Self::plant(&self.car, &self.edges, &self.inputs, self.stats.open);
+        let plant = Self::plant(&self.car, &self.road.edges, &self.inputs, self.stats.open);
         let (y0, h) = self.stepper.rk4(&plant, limit, self.cfg.rk4_step)?;
         if self.stats.open {
             self.update_max_hermite(&y0, h);
         }
-        self.tracked_to = self.stepper.t();
+        self.stats.tracked_to = self.stepper.t();
         Ok(())
     }
 }

@@ -5,15 +5,26 @@
 //! refused with a reason instead of being trusted.
 
 /// Why a blob cannot be read.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum BlobError {
-    TooShort { need: usize, have: usize },
+    TooShort {
+        need: usize,
+        have: usize,
+    },
     BadMagic,
-    Version { found: u32, want: u32 },
+    Version {
+        found: u32,
+        want: u32,
+    },
     Foreign,
-    Length { header: u64, actual: usize },
+    Length {
+        header: u64,
+        actual: usize,
+    },
     Checksum,
     Invalid(&'static str),
+    /// a parameter the model refuses
+    Parameter(crate::ParamError),
     Trailing(usize),
 }
 
@@ -48,6 +59,9 @@ impl std::fmt::Display for BlobError {
                 f.write_str("the serialized state is corrupted (checksum mismatch)")
             }
             BlobError::Invalid(what) => write!(f, "the serialized state holds an invalid {what}"),
+            BlobError::Parameter(e) => {
+                write!(f, "the serialized state holds a refused parameter: {e}")
+            }
             BlobError::Trailing(n) => {
                 write!(f, "the serialized state has {n} unexpected trailing bytes")
             }
