@@ -1,5 +1,14 @@
-use super::*;
-use crate::{BaseUnit, CoSimulation, DefaultExperiment, DisplayUnit, LogCategory, Unit};
+use std::collections::HashMap;
+
+use super::guid::{Fnv128, FNV128_OFFSET};
+use super::lexical::{is_structured_name, is_xs_date_time};
+use super::table::default_initial;
+use super::write::real_str;
+use super::XmlError;
+use crate::{
+    BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Initial, LogCategory,
+    Unit, VarType, Variability, Variable,
+};
 
 use quick_xml::events::Event;
 use quick_xml::Reader;

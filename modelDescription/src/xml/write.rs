@@ -1,0 +1,271 @@
+//! [`Fmu::to_xml`]: the modelDescription.xml text, written with quick-xml.
+
+use std::io;
+
+use quick_xml::events::{BytesDecl, BytesText, Event};
+use quick_xml::writer::ElementWriter;
+use quick_xml::Writer;
+
+use super::lexical::{is_xs_date_time, naming_convention};
+use super::XmlError;
+use crate::{Fmu, VarType};
+
+impl Fmu {
+    /// The complete FMI 2.0 co-simulation modelDescription.xml of this
+    /// interface, after [`Fmu::validate`].
+    ///
+    /// `generation_date_and_time` must be an xs:dateTime such as
+    /// `2024-01-31T12:00:00Z`; an empty string omits the (optional)
+    /// attribute, which makes the output reproducible.
+    pub fn to_xml(&self, generation_date_and_time: &str) -> Result<String, XmlError> {
+        self.validate()?;
+        if !generation_date_and_time.is_empty() && !is_xs_date_time(generation_date_and_time) {
+            return Err(XmlError::InvalidDateTime {
+                value: generation_date_and_time.to_string(),
+            });
+        }
+        let mut w = Writer::new_with_indent(Vec::with_capacity(64 * 1024), b' ', 2);
+        w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+        self.write_root(&mut w, generation_date_and_time)?;
+        let mut bytes = w.into_inner();
+        bytes.push(b'\n');
+        String::from_utf8(bytes).map_err(|e| XmlError::Write(e.to_string()))
+    }
+
+    fn write_root(&self, w: &mut Writer<Vec<u8>>, date: &str) -> io::Result<()> {
+        let guid = self.guid();
+        let mut attrs: Vec<(&str, String)> = vec![
+            ("fmiVersion", "2.0".into()),
+            ("modelName", self.model_name.into()),
+            ("guid", guid),
+        ];
+        let optional = [
+            ("description", self.description),
+            ("author", self.author),
+            ("version", self.version),
+            ("generationTool", self.generation_tool),
+            ("generationDateAndTime", date),
+        ];
+        attrs.extend(
+            optional
+                .into_iter()
+                .filter(|(_, v)| !v.is_empty())
+                .map(|(k, v)| (k, v.to_string())),
+        );
+        attrs.push(("variableNamingConvention", naming_convention(self).into()));
+        attrs.push(("numberOfEventIndicators", "0".into()));
+
+        element(w, "fmiModelDescription", &attrs, true).write_inner_content(|w| {
+            let cs = &self.co_simulation;
+            let cs_attrs: Vec<(&str, String)> = vec![
+                ("modelIdentifier", cs.model_identifier.into()),
+                ("needsExecutionTool", bool_str(false)),
+                (
+                    "canHandleVariableCommunicationStepSize",
+                    bool_str(cs.can_handle_variable_communication_step_size),
+                ),
+                ("canInterpolateInputs", bool_str(cs.can_interpolate_inputs)),
+                (
+                    "maxOutputDerivativeOrder",
+                    cs.max_output_derivative_order.to_string(),
+                ),
+                ("canRunAsynchronuously", bool_str(false)),
+                ("canBeInstantiatedOnlyOncePerProcess", bool_str(false)),
+                ("canNotUseMemoryManagementFunctions", bool_str(true)),
+                (
+                    "canGetAndSetFMUstate",
+                    bool_str(cs.can_get_and_set_fmu_state),
+                ),
+                ("canSerializeFMUstate", bool_str(cs.can_serialize_fmu_state)),
+                ("providesDirectionalDerivative", bool_str(false)),
+            ];
+            element(w, "CoSimulation", &cs_attrs, true).write_empty()?;
+
+            if !self.units.is_empty() {
+                w.create_element("UnitDefinitions")
+                    .write_inner_content(|w| self.write_units(w))?;
+            }
+            if !self.log_categories.is_empty() {
+                w.create_element("LogCategories").write_inner_content(|w| {
+                    for c in &self.log_categories {
+                        let mut a = vec![("name", c.name.to_string())];
+                        if !c.description.is_empty() {
+                            a.push(("description", c.description.to_string()));
+                        }
+                        element(w, "Category", &a, false).write_empty()?;
+                    }
+                    Ok(())
+                })?;
+            }
+            let de = &self.default_experiment;
+            element(
+                w,
+                "DefaultExperiment",
+                &[
+                    ("startTime", real_str(de.start_time)),
+                    ("stopTime", real_str(de.stop_time)),
+                    ("tolerance", real_str(de.tolerance)),
+                    ("stepSize", real_str(de.step_size)),
+                ],
+                false,
+            )
+            .write_empty()?;
+            w.create_element("ModelVariables")
+                .write_inner_content(|w| self.write_variables(w))?;
+            let outputs = self.output_indices();
+            let initial_unknowns = self.initial_unknown_indices();
+            if outputs.is_empty() && initial_unknowns.is_empty() {
+                w.create_element("ModelStructure").write_empty()?;
+            } else {
+                w.create_element("ModelStructure")
+                    .write_inner_content(|w| {
+                        write_unknowns(w, "Outputs", &outputs)?;
+                        write_unknowns(w, "InitialUnknowns", &initial_unknowns)
+                    })?;
+            }
+            Ok(())
+        })?;
+        Ok(())
+    }
+
+    fn write_units(&self, w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+        for u in &self.units {
+            element(w, "Unit", &[("name", u.name.to_string())], false).write_inner_content(
+                |w| {
+                    if let Some(b) = &u.base {
+                        let mut a: Vec<(&str, String)> =
+                            [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+                                .into_iter()
+                                .filter(|(_, e)| *e != 0)
+                                .map(|(k, e)| (k, e.to_string()))
+                                .collect();
+                        if b.factor != 1.0 {
+                            a.push(("factor", real_str(b.factor)));
+                        }
+                        if b.offset != 0.0 {
+                            a.push(("offset", real_str(b.offset)));
+                        }
+                        element(w, "BaseUnit", &a, false).write_empty()?;
+                    }
+                    for d in &u.display_units {
+                        let mut a = vec![("name", d.name.to_string())];
+                        if d.factor != 1.0 {
+                            a.push(("factor", real_str(d.factor)));
+                        }
+                        if d.offset != 0.0 {
+                            a.push(("offset", real_str(d.offset)));
+                        }
+                        element(w, "DisplayUnit", &a, false).write_empty()?;
+                    }
+                    Ok(())
+                },
+            )?;
+        }
+        Ok(())
+    }
+
+    fn write_variables(&self, w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+        for (i, v) in self.variables.iter().enumerate() {
+            w.write_event(Event::Comment(BytesText::from_escaped(format!(
+                " index {} ",
+                i + 1
+            ))))?;
+            let mut a: Vec<(&str, String)> = vec![
+                ("name", v.name.to_string()),
+                ("valueReference", v.value_reference.to_string()),
+            ];
+            if !v.description.is_empty() {
+                a.push(("description", v.description.to_string()));
+            }
+            a.push(("causality", v.causality.as_str().into()));
+            a.push(("variability", v.variability.as_str().into()));
+            if let Some(initial) = v.initial {
+                a.push(("initial", initial.as_str().into()));
+            }
+            element(w, "ScalarVariable", &a, false).write_inner_content(|w| {
+                let mut t: Vec<(&str, String)> = Vec::new();
+                match v.ty {
+                    VarType::Real => {
+                        if !v.unit.is_empty() {
+                            t.push(("unit", v.unit.into()));
+                        }
+                        if !v.display_unit.is_empty() {
+                            t.push(("displayUnit", v.display_unit.into()));
+                        }
+                        t.extend(v.min.map(|x| ("min", real_str(x))));
+                        t.extend(v.max.map(|x| ("max", real_str(x))));
+                        t.extend(v.start.map(|x| ("start", real_str(x))));
+                    }
+                    VarType::Integer => {
+                        t.extend(v.min.map(|x| ("min", int_str(x))));
+                        t.extend(v.max.map(|x| ("max", int_str(x))));
+                        t.extend(v.start.map(|x| ("start", int_str(x))));
+                    }
+                    VarType::Boolean => {
+                        t.extend(v.start.map(|x| ("start", bool_str(x != 0.0))));
+                    }
+                }
+                element(w, v.ty.as_str(), &t, false).write_empty()?;
+                Ok(())
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// One list of the ModelStructure (omitted when empty: the XSD wants at
+/// least one Unknown in it).
+fn write_unknowns(w: &mut Writer<Vec<u8>>, list: &str, indices: &[usize]) -> io::Result<()> {
+    if indices.is_empty() {
+        return Ok(());
+    }
+    w.create_element(list).write_inner_content(|w| {
+        for i in indices {
+            element(w, "Unknown", &[("index", i.to_string())], false).write_empty()?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// A start tag with `attrs` (values are escaped by quick-xml); with
+/// `multiline` every attribute goes on its own line.
+fn element<'w>(
+    w: &'w mut Writer<Vec<u8>>,
+    name: &'w str,
+    attrs: &'w [(&'w str, String)],
+    multiline: bool,
+) -> ElementWriter<'w, Vec<u8>> {
+    let mut e = w.create_element(name);
+    for (k, v) in attrs {
+        if multiline {
+            e = e.new_line();
+        }
+        e = e.with_attribute((*k, v.as_str()));
+    }
+    e
+}
+
+fn bool_str(b: bool) -> String {
+    if b { "true" } else { "false" }.to_string()
+}
+
+/// An xs:double that parses back to exactly `x`: Rust's shortest
+/// round-trip representation (`{:?}`: `1500.0`, `0.08`, `1e-6`, `2.35e6`),
+/// with the XSD spellings of the special values.
+pub(crate) fn real_str(x: f64) -> String {
+    if x.is_nan() {
+        "NaN".into()
+    } else if x == f64::INFINITY {
+        "INF".into()
+    } else if x == f64::NEG_INFINITY {
+        "-INF".into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// An integral value (checked by validation) without a decimal point.
+fn int_str(x: f64) -> String {
+    (x as i64).to_string()
+}
