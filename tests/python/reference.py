@@ -1,9 +1,10 @@
 """Independent high-accuracy reference solution of the FullCar model.
 
-Written from ``SPEC.md`` section 1 only (never from the Rust sources): the
-nonlinear seven-degree-of-freedom full car with a front stabilizer bar, the
-square-wave road of 1.4 or an external road, and the permanent-regime
-statistics of 1.6.
+Written from the model's specification only, never from the Rust sources
+(the model that docs/MODEL.md sections 1-6 document): the nonlinear
+seven-degree-of-freedom full car with a front stabilizer bar, the
+square-wave road of section 4 or an external road, and the permanent-regime
+statistics of section 6.
 
 Accuracy strategy
 -----------------
@@ -46,7 +47,7 @@ STATES = POSITIONS + VELOCITIES
 STATS = ("z_s_max", "phi_max", "theta_max",
          "z_u_max_fl", "z_u_max_fr", "z_u_max_rl", "z_u_max_rr", "a_z_s_rms")
 
-#: SPEC 1.5 defaults, by FMU name (angles in degrees).
+#: docs/MODEL.md section 5 defaults, by FMU name (angles in degrees).
 DEFAULTS: dict[str, float] = {
     "m_s": 1500.0,
     "I_phi": 460.0,
@@ -295,7 +296,7 @@ class _Model:
         return out
 
     def forces(self, y, road, f_act):
-        """Everything SPEC 1.1-1.3 defines, at one state (a list of floats)."""
+        """Everything docs/MODEL.md sections 1-3 define, at one state (a list of floats)."""
         zs, ph, th = y[0], y[1], y[2]
         sth, cth = math.sin(th), math.cos(th)
         sph, cph = math.sin(ph), math.cos(ph)
@@ -425,9 +426,9 @@ def _initial_state(p, y0):
 def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=None, road=None,
              f_act=None, rtol: float = 1e-12, atol: float = 1e-13, redo_events: bool = True,
              max_step: float = np.inf) -> dict:
-    """High-accuracy solution of SPEC section 1.
+    """High-accuracy solution of the model of docs/MODEL.md sections 1-6.
 
-    params   FMU parameter names -> values (SPEC 1.5 defaults otherwise);
+    params   FMU parameter names -> values (docs/MODEL.md section 5 defaults otherwise);
              ``road_mode`` 1 = square wave, 0 = external road ``road``.
     t_out    output times (default: 0, 1 ms, ..., t_end).
     y0       initial state: dict by FMU name (``z_s`` or ``z_s_0``) or 14 values;
@@ -439,7 +440,7 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
 
     Returns a dict: ``time``; every state by FMU name; ``road_*``, ``defl_*``,
     ``f_tire_*``, ``m_bar``, ``a_z_s``, ``a_phi``, ``a_theta`` (values after a
-    jump); the statistics of SPEC 1.6 at t_end as floats under their FMU
+    jump); the statistics of docs/MODEL.md section 6 at t_end as floats under their FMU
     names and as histories at t_out in ``stats_history``; ``info``.
     """
     wall0 = _time.perf_counter()

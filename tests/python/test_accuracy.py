@@ -1,4 +1,4 @@
-"""Issue 3 / SPEC section 3: the tolerance means what it says, for several
+"""Issue 3 / docs/MODEL.md section 7: the tolerance means what it says, for several
 bar stiffnesses and road phases and for an external road. At every tolerance
 from 1e-4 to 1e-9 the max abs error of every position over the run, against
 the independent scipy reference, is at most 10 x tol; at 1e-8 the permanent-

@@ -2,7 +2,7 @@
 reference (reference.py) and against the Rust-native runner.
 
 A missing FMU fails these tests (conftest.fmu_path): run `cargo xtask bundle`.
-Tolerances follow SPEC section 3 (max abs position error <= 10 * tol); they are
+Tolerances follow docs/MODEL.md section 7 (max abs position error <= 10 * tol); they are
 not to be loosened: a failure means the FMU or the reference is wrong.
 """
 
@@ -147,7 +147,8 @@ def test_default_symmetry(fmu_default):
 
 def test_default_derived_outputs(fmu_default, ref_default):
     """Deflections follow the positions (10 * tol absolute); velocities and tire
-    forces are only sanity-checked (1e-3 of their range: SPEC 3 bounds positions)."""
+    forces are only sanity-checked (1e-3 of their range: docs/MODEL.md section 7
+    bounds positions)."""
     bad = []
     for n in ["defl_" + c for c in CORNERS]:
         e = float(np.max(np.abs(fmu_default[n] - ref_default[n])))
@@ -164,13 +165,14 @@ def test_default_derived_outputs(fmu_default, ref_default):
 
 @pytest.mark.parametrize("tol", [1e-4, 1e-8, 1e-9])
 def test_tolerance_means_what_it_says(fmu_unzipped, model_description, ref_default, tol):
-    """SPEC 3: at tolerance tol the max abs position error is at most 10 * tol."""
+    """docs/MODEL.md section 7: at tolerance tol the max abs position error is at most 10 * tol."""
     res = run_fmu(fmu_unzipped, model_description, tol=tol)
     assert_positions_close(res, ref_default, 10 * tol, f"default experiment, tol {tol:g}")
 
 
 def test_one_large_step_statistics(fmu_unzipped, model_description, ref_default):
-    """SPEC 1.6: statistics exact to the solver tolerance, also with one 20 s doStep."""
+    """docs/MODEL.md section 6: statistics exact to the solver tolerance, also with
+    one 20 s doStep."""
     res = run_fmu(fmu_unzipped, model_description, output_interval=20.0)
     assert len(res) == 2
     assert_stats_close(res, ref_default, 1e-6, "one doStep of 20 s")
@@ -182,7 +184,7 @@ def test_one_large_step_statistics(fmu_unzipped, model_description, ref_default)
 def test_road_edges_on_communication_points(fmu_unzipped, model_description, reference_run):
     """f = 8 Hz and a step of 2**-10 s: every road edge (n/16 s) falls exactly on a
     communication point. Road and tire force outputs there take the value after
-    the edge (SPEC 1.6, last line); positions stay within 10 * tol."""
+    the edge (docs/MODEL.md section 6, last paragraph); positions stay within 10 * tol."""
     h = 2.0 ** -10
     t_end = 2.0
     sv = {"road_f": 8.0, "road_alpha": 90.0, "road_beta": 180.0, "stats_t_start": 1.0}
@@ -294,7 +296,8 @@ def test_external_road_piecewise_linear_with_derivatives(fmu_unzipped, model_des
     derivative buffer for 9 inputs and cannot set derivatives of our 8.)"""
     from fmpy.fmi2 import FMU2Slave
     md = model_description
-    assert md.coSimulation.canInterpolateInputs, "SPEC 2 requires canInterpolateInputs"
+    assert md.coSimulation.canInterpolateInputs, \
+        "docs/MODEL.md section 8 promises canInterpolateInputs"
     vr = {v.name: v.valueReference for v in md.modelVariables}
     t_end, h, every = 5.0, 1e-3, 100
     rng = np.random.default_rng(11)

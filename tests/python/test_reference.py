@@ -131,7 +131,7 @@ def test_road_square_wave_definition():
 
 
 # ---------------------------------------------------------------------------
-# energy: the equations derive from a potential (SPEC 1.3 "virtual work")
+# energy: the equations derive from a potential (docs/MODEL.md section 3, "virtual work")
 # ---------------------------------------------------------------------------
 
 def _energy(p, r, k):
@@ -305,7 +305,7 @@ def test_actuator_force_pushes_body_up_and_wheel_down():
 
 
 def test_unrolled_rhs_equals_force_laws():
-    """make_rhs (the fast integrator form) and forces (the SPEC-1.2 form, used
+    """make_rhs (the fast integrator form) and forces (the form of docs/MODEL.md section 2, used
     for the outputs) agree at random states, parameters, roads and forces."""
     rng = np.random.default_rng(3)
     for _ in range(50):
