@@ -12,6 +12,8 @@ use std::sync::Arc;
 mod config;
 mod edges;
 mod events;
+#[cfg(test)]
+mod events_tests;
 mod kink;
 mod persist;
 mod plant;

@@ -4,6 +4,8 @@
 mod dopri5;
 mod rk4;
 mod roots;
+#[cfg(test)]
+mod tests;
 
 pub use dopri5::{pow_approx, Dopri5, Step, StepEnd, ERROR_WEIGHTS, NODES, WEIGHTS};
 pub use rk4::rk4_step;

@@ -1,0 +1,1 @@
+//! Unit tests of the solver and the root finders on closed-form problems.
