@@ -18,7 +18,7 @@
 //! printed first.
 
 use fullcar::model::{Car, CarParams, NX};
-use fullcar::sim::{Config, Sim};
+use fullcar::sim::{self, Config, Sim};
 use std::hint::black_box;
 use std::io::Write;
 use std::time::Instant;
@@ -54,7 +54,7 @@ impl Method {
             Method::Located => c.sqrt_substitution = false,
             Method::Plain => c.damper_events = false,
             Method::Rk4(h) => {
-                c.solver = 1;
+                c.solver = sim::Method::Rk4;
                 c.rk4_step = h;
             }
         }

@@ -40,7 +40,9 @@ impl Model for Sim {
         self.cfg.tolerance = tol;
     }
 
+    /// The ranges the table declares, then the physics' own rules.
     fn start(&mut self, t0: f64) -> Result<(), ParamError> {
+        crate::vars::check_ranges(&self.cfg)?;
         Sim::start(self, t0)
     }
 

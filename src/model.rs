@@ -17,6 +17,10 @@ pub const Z_U: usize = 3;
 /// Offset from a position to its velocity.
 pub const VEL: usize = 7;
 
+/// The largest body roll and pitch |phi|, |theta| [rad] the model takes
+/// (about 86 degrees; the lever arms scale with their cosines).
+pub const ANGLE_BOUND: f64 = 1.5;
+
 /// Corner indices, in the order fl, fr, rl, rr used everywhere.
 pub const FL: usize = 0;
 pub const FR: usize = 1;

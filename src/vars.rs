@@ -4,8 +4,8 @@
 //! Parameter start values are read from [`Config::default`], so no value
 //! reference and no default is written twice.
 
-use crate::model::{Car, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
-use crate::sim::{Config, Sim, Stats, N_MAX};
+use crate::model::{Car, ANGLE_BOUND, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
+use crate::sim::{Config, Method, RoadMode, Sim, Stats, N_MAX, X0_NAMES};
 use crate::solver::Counters;
 use model_description::{DefaultExperiment, Fmu, Unit};
 use std::cell::OnceCell;
@@ -20,23 +20,6 @@ pub type Access = fmi2_export::Access<Config, Snapshot>;
 pub const STATE_NAMES: [&str; NX] = [
     "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr", "dz_s", "dphi", "dtheta",
     "dz_u_fl", "dz_u_fr", "dz_u_rl", "dz_u_rr",
-];
-
-const INITIAL_NAMES: [&str; NX] = [
-    "z_s_0",
-    "phi_0",
-    "theta_0",
-    "z_u_fl_0",
-    "z_u_fr_0",
-    "z_u_rl_0",
-    "z_u_rr_0",
-    "dz_s_0",
-    "dphi_0",
-    "dtheta_0",
-    "dz_u_fl_0",
-    "dz_u_fr_0",
-    "dz_u_rl_0",
-    "dz_u_rr_0",
 ];
 
 /// What the outputs read: taken once after each change, not per get. The
@@ -129,9 +112,9 @@ macro_rules! param {
     ($($t:tt)+) => { fmi2_export::real_param!(Config, $($t)+) };
 }
 
-/// An Integer parameter (an enumeration passed as a number).
-macro_rules! int_param {
-    ($($t:tt)+) => { fmi2_export::int_param!(Config, $($t)+) };
+/// An Integer parameter that selects an enumeration.
+macro_rules! enum_param {
+    ($($t:tt)+) => { fmi2_export::enum_param!(Config, $($t)+) };
 }
 
 /// A Boolean parameter.
@@ -191,13 +174,13 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
             "Torsional rate of the front bar k_bar = sigma * k_bar_ref, Eq. 9",
             |c| c.car.k_bar(),
         ),
-        int_param!("road_mode", 0.0, 1.0, "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", road_mode),
+        enum_param!("road_mode", RoadMode::External as i32 as f64, RoadMode::SquareWave as i32 as f64, "Road: 1 = square wave of Eq. 10, 0 = external inputs road_in_*", road_mode),
         param!("road_h", "m", Some(-1.0), Some(1.0), "Square-wave amplitude H, Eq. 10", wave.h),
         param!("road_f", "Hz", POS, Some(1000.0), "Square-wave frequency F, Eq. 10; > 0", wave.f),
         param!("road_alpha", "deg", Some(-360.0), Some(360.0), "Phase alpha of the right wheels, Eq. 10", wave.alpha_deg),
         param!("road_beta", "deg", Some(-360.0), Some(360.0), "Phase beta of the rear wheels, Eq. 10", wave.beta_deg),
         param!("stats_t_start", "s", POS, None, "Start of the permanent-regime window of the statistics; >= 0", stats_t_start),
-        int_param!("solver", 0.0, 1.0, "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", solver),
+        enum_param!("solver", Method::Dopri5 as i32 as f64, Method::Rk4 as i32 as f64, "Integrator: 0 = adaptive Dormand-Prince 5(4) at the experiment tolerance, 1 = fixed-step RK4", solver),
         param!("rk4_step", "s", Some(1e-7), Some(1.0), "Step of the fixed-step RK4 integrator (solver = 1); in (0, 1]", rk4_step),
         flag_param!("damper_events", "Stop the adaptive solver on every damper reversal (root of du_j/dt), where the square-root damper term is not smooth", damper_events),
         flag_param!("sqrt_substitution", "With damper_events: integrate the steps next to a reversal t* in r = sqrt|t - t*|, where the solution is smooth again", sqrt_substitution),
@@ -222,13 +205,13 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
     for i in 0..NX {
         let unit = STATE_UNITS[i];
         let mut p = param!("x0", "m", None, None, "", x0[0]);
-        p.name = INITIAL_NAMES[i];
+        p.name = X0_NAMES[i];
         p.unit = unit;
         p.description = x0_desc[i];
         p.access = X0_ACCESS[i];
         // the model's own scale: beyond these the run is no car any more
         let bound = match unit {
-            "rad" => 1.5,
+            "rad" => ANGLE_BOUND,
             "m" => 1.0,
             _ => 50.0,
         };
@@ -549,10 +532,16 @@ pub fn by_name(name: &str) -> Option<&'static Var> {
     VARS.iter().find(|v| v.name == name)
 }
 
-/// Sets a parameter by name, as a master would before initialization.
+/// Sets a parameter by name, as a master would before initialization:
+/// a value outside the row's declared range is refused.
 pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), String> {
-    match by_name(name).map(|v| v.access) {
+    let row = by_name(name);
+    match row.map(|v| v.access) {
         Some(Access::Param { set, .. }) => {
+            let row = row.expect("the row just found");
+            if !row.admits(value) {
+                return Err(format!("{name} = {value:?} {}", row.range_rule()));
+            }
             set(cfg, value);
             Ok(())
         }

@@ -3,7 +3,7 @@
 //! against a run at tolerance 1e-12 of the same model. (The independent check
 //! of the model itself is the scipy reference in tests/python.)
 
-use fullcar::sim::{Config, Sim};
+use fullcar::sim::{Config, Method, RoadMode, Sim};
 
 /// Positions z_s, phi, theta, z_u_* every 10 ms over `t_end`.
 fn positions(cfg: Config, t_end: f64) -> Vec<f64> {
@@ -79,9 +79,9 @@ fn rk4_converges_at_fourth_order() {
     // square-root or |u'| damper terms, from an initial displacement
     let cfg = |h: f64| {
         let mut c = Config {
-            solver: 1,
+            solver: Method::Rk4,
             rk4_step: h,
-            road_mode: 0,
+            road_mode: RoadMode::External,
             ..Config::default()
         };
         c.car.c_nl_front = 0.0;
@@ -94,7 +94,7 @@ fn rk4_converges_at_fourth_order() {
         c
     };
     let mut reference = cfg(1.0);
-    reference.solver = 0;
+    reference.solver = Method::Dopri5;
     reference.tolerance = 1e-13;
     let reference = positions(reference, 2.0);
     let steps = [2e-3, 1e-3, 5e-4, 2.5e-4];

@@ -9,7 +9,7 @@ mod spec;
 
 use fullcar::model::{Car, CarParams, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use fullcar::road::{Ramp, SquareWave};
-use fullcar::sim::{Config, Inputs, Sim};
+use fullcar::sim::{Config, Inputs, Method, RoadMode, Sim};
 use spec::{Lcg, Vec14};
 use std::f64::consts::PI;
 
@@ -48,7 +48,7 @@ fn grid(t_end: f64, n: usize) -> Vec<f64> {
 fn external(car: CarParams) -> Config {
     Config {
         car,
-        road_mode: 0,
+        road_mode: RoadMode::External,
         ..Config::default()
     }
 }
@@ -56,7 +56,7 @@ fn external(car: CarParams) -> Config {
 fn square(car: CarParams, h: f64, alpha_deg: f64, beta_deg: f64) -> Config {
     Config {
         car,
-        road_mode: 1,
+        road_mode: RoadMode::SquareWave,
         wave: SquareWave {
             h,
             f: 9.67,
@@ -158,7 +158,7 @@ fn state_layout_is_the_spec_table_order() {
 #[test]
 fn rest_stays_at_rest_external_road() {
     let times = grid(5.0, 500);
-    for solver in [0, 1] {
+    for solver in [Method::Dopri5, Method::Rk4] {
         let cfg = Config {
             solver,
             ..external(CarParams::default())
@@ -166,7 +166,7 @@ fn rest_stays_at_rest_external_road() {
         for (t, x) in times.iter().zip(trajectory(cfg, None, &times)) {
             assert!(
                 x.iter().all(|&v| v == 0.0),
-                "solver {solver}: moved at t = {t}: {x:?}"
+                "solver {solver:?}: moved at t = {t}: {x:?}"
             );
         }
     }
@@ -996,7 +996,7 @@ fn rk4_converges_at_fourth_order() {
     let err = |h: f64| {
         let cfg = Config {
             x0,
-            solver: 1,
+            solver: Method::Rk4,
             rk4_step: h,
             ..external(car.clone())
         };

@@ -22,16 +22,44 @@ pub enum Method {
     Rk4 = 1,
 }
 
+/// An enumeration passed as an Integer parameter: its code, and the
+/// enumeration of a code (an unknown code is an error naming the parameter).
+macro_rules! int_enum {
+    ($ty:ident, $name:literal, $rule:literal, $($code:literal => $v:ident),+) => {
+        impl From<$ty> for i32 {
+            fn from(v: $ty) -> i32 {
+                v as i32
+            }
+        }
+
+        impl TryFrom<i32> for $ty {
+            type Error = ParamError;
+
+            fn try_from(code: i32) -> Result<$ty, ParamError> {
+                match code {
+                    $($code => Ok($ty::$v),)+
+                    _ => Err(ParamError {
+                        name: $name,
+                        value: code as f64,
+                        rule: $rule.into(),
+                    }),
+                }
+            }
+        }
+    };
+}
+
+int_enum!(RoadMode, "road_mode", "must be 0 (external) or 1 (square wave)", 0 => External, 1 => SquareWave);
+int_enum!(Method, "solver", "must be 0 (DOPRI5) or 1 (RK4)", 0 => Dopri5, 1 => Rk4);
+
 /// Everything fixed before a run starts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
     pub car: CarParams,
-    /// 1 = square wave, 0 = external (stored as given, checked by `validate`)
-    pub road_mode: i32,
+    pub road_mode: RoadMode,
     pub wave: SquareWave,
     pub stats_t_start: f64,
-    /// 0 = DOPRI5, 1 = RK4
-    pub solver: i32,
+    pub solver: Method,
     pub rk4_step: f64,
     /// stop on every damper reversal (root of u-dot_j) instead of stepping over it
     pub damper_events: bool,
@@ -50,10 +78,10 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             car: CarParams::default(),
-            road_mode: 1,
+            road_mode: RoadMode::SquareWave,
             wave: SquareWave::default(),
             stats_t_start: 10.0,
-            solver: 0,
+            solver: Method::Dopri5,
             rk4_step: 1e-3,
             damper_events: true,
             sqrt_substitution: false,
@@ -65,17 +93,12 @@ impl Default for Config {
 }
 
 impl Config {
+    /// The rules of the physics and of the solver. The FMI layer checks the
+    /// ranges its variable table declares as well (`fmi::check_ranges`).
     pub fn validate(&self) -> Result<(), ParamError> {
         use sim_base::check;
         self.car.validate()?;
-        let mode = self.road_mode as f64;
-        check(
-            "road_mode",
-            mode,
-            matches!(self.road_mode, 0 | 1),
-            "must be 0 (external) or 1 (square wave)",
-        )?;
-        if self.road_mode == 1 {
+        if self.road_mode == RoadMode::SquareWave {
             self.wave.validate()?;
         }
         check(
@@ -84,17 +107,19 @@ impl Config {
             self.stats_t_start >= 0.0,
             "must be finite and >= 0",
         )?;
-        check(
-            "solver",
-            self.solver as f64,
-            matches!(self.solver, 0 | 1),
-            "must be 0 (DOPRI5) or 1 (RK4)",
-        )?;
-        // every range the variable table declares (min/max of modelDescription.xml),
-        // finiteness included
-        crate::vars::check_ranges(self)?;
+        if self.solver == Method::Rk4 {
+            check(
+                "rk4_step",
+                self.rk4_step,
+                self.rk4_step > 0.0,
+                "must be finite and > 0",
+            )?;
+        }
+        for (i, &v) in self.x0.iter().enumerate() {
+            check(X0_NAMES[i], v, true, "must be finite")?;
+        }
         for (name, v) in [("phi_0", self.x0[PHI]), ("theta_0", self.x0[THETA])] {
-            check(name, v, v.abs() < 1.5, "must be in (-1.5, 1.5) rad")?;
+            check(name, v, v.abs() <= ANGLE_BOUND, ANGLE_RULE)?;
         }
         check(
             "tolerance",
@@ -106,21 +131,35 @@ impl Config {
     }
 
     pub(super) fn road_mode(&self) -> RoadMode {
-        if self.road_mode == 0 {
-            RoadMode::External
-        } else {
-            RoadMode::SquareWave
-        }
+        self.road_mode
     }
 
     pub(super) fn method(&self) -> Method {
-        if self.solver == 1 {
-            Method::Rk4
-        } else {
-            Method::Dopri5
-        }
+        self.solver
     }
 }
+
+/// The names of the initial-state parameters, in state order.
+pub const X0_NAMES: [&str; NX] = [
+    "z_s_0",
+    "phi_0",
+    "theta_0",
+    "z_u_fl_0",
+    "z_u_fr_0",
+    "z_u_rl_0",
+    "z_u_rr_0",
+    "dz_s_0",
+    "dphi_0",
+    "dtheta_0",
+    "dz_u_fl_0",
+    "dz_u_fr_0",
+    "dz_u_rl_0",
+    "dz_u_rr_0",
+];
+
+/// The rule of [`ANGLE_BOUND`] in error messages.
+const ANGLE_RULE: &str = "must be in [-1.5, 1.5] rad";
+const _: () = assert!(ANGLE_BOUND == 1.5, "ANGLE_RULE states the bound");
 
 /// External inputs: road heights and actuator forces, each a value and a
 /// slope from the time it was given.

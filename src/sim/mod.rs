@@ -2,7 +2,9 @@
 //! statistics (SPEC 1.4-1.6). This is what the FMI layer drives, and what the
 //! native runner and the tests drive directly; it knows nothing of FMI.
 
-use crate::model::{Car, CarParams, Forces, Kinematics, ParamError, NX, PHI, THETA, VEL, Z_S, Z_U};
+use crate::model::{
+    Car, CarParams, Forces, Kinematics, ParamError, ANGLE_BOUND, NX, PHI, THETA, VEL, Z_S, Z_U,
+};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, Counters, Dopri5, Rhs, SolverError, Step, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
@@ -24,7 +26,7 @@ mod step;
 mod stepper;
 
 use crate::solver::{newton_root, quadratic_roots, quartic};
-pub use config::{Config, Inputs, Method, RoadMode};
+pub use config::{Config, Inputs, Method, RoadMode, X0_NAMES};
 use edges::RoadEdges;
 use events::Indicators;
 use kink::*;
@@ -225,7 +227,7 @@ impl Sim {
 
     /// The solver's tolerance.
     fn tol(&self) -> f64 {
-        self.cfg.tolerance * TOL_SAFETY
+        self.cfg.tolerance
     }
 
     pub fn counters(&self) -> Counters {
@@ -437,10 +439,6 @@ fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
     }
     lanes[0] + lanes[1] == 0.0
 }
-
-/// Internal tolerance relative to the user's: what makes the global error of
-/// a 20 s run stay within 10 x tol (SPEC section 3).
-const TOL_SAFETY: f64 = 1.0;
 
 #[cfg(test)]
 mod tests {

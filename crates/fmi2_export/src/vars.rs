@@ -229,6 +229,33 @@ macro_rules! int_param {
     };
 }
 
+/// An Integer parameter row for a field of `$cfg` whose type is an
+/// enumeration with `i32` codes (`From<E> for i32`, `TryFrom<i32> for E`).
+/// The row's range `[$min, $max]` must hold exactly the valid codes: the
+/// glue refuses any other value before it reaches the setter, so the
+/// setter's parse cannot fail.
+#[macro_export]
+macro_rules! enum_param {
+    ($cfg:ty, $name:literal, $min:expr, $max:expr, $desc:literal, $($field:tt)+) => {
+        $crate::vars::Var {
+            ty: $crate::VarType::Integer,
+            ..$crate::vars::Var::param(
+                $name,
+                "",
+                Some($min),
+                Some($max),
+                $desc,
+                |c: &$cfg| i32::from(c.$($field)+) as f64,
+                |c: &mut $cfg, v: f64| {
+                    if let Ok(e) = (v as i32).try_into() {
+                        c.$($field)+ = e;
+                    }
+                },
+            )
+        }
+    };
+}
+
 /// A Boolean parameter row for a `bool` field of `$cfg`.
 #[macro_export]
 macro_rules! flag_param {
