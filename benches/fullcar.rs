@@ -214,9 +214,9 @@ fn fmu_time(reps: usize) {
     use fmi2_export::VarType;
     let silent = CallbackFunctions::none();
     // the positions: the first 7 states
-    let positions: Vec<u32> = fullcar::vars::STATE_NAMES[..7]
+    let positions: Vec<u32> = fullcar::fmi::STATE_NAMES[..7]
         .iter()
-        .map(|n| fullcar::vars::vr(n).expect("position output"))
+        .map(|n| fullcar::fmi::vr(n).expect("position output"))
         .collect();
     println!(
         "\nFMU time through the FMI layer (default run, median of {reps}):\n{:>9} {:>12} {:>12} {:>18}",

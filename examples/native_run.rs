@@ -4,8 +4,8 @@
 //! cargo run --release --example native_run -- --out out/native.csv \
 //!     [--tol 1e-6] [--t-end 20] [--step 0.001] [--set name=value ...]
 
+use fullcar::fmi::{Access, Snapshot, VARS};
 use fullcar::sim::{Config, Sim};
-use fullcar::vars::{Access, Snapshot, VARS};
 use std::io::Write;
 
 fn main() {
@@ -32,7 +32,7 @@ fn run() -> Result<(), String> {
                 let (k, v) = kv
                     .split_once('=')
                     .ok_or(format!("--set {kv}: want name=value"))?;
-                fullcar::vars::set_parameter(&mut cfg, k, num(v)?).map_err(|e| e.to_string())?;
+                fullcar::fmi::set_parameter(&mut cfg, k, num(v)?).map_err(|e| e.to_string())?;
             }
             _ => return Err(format!("unknown argument {a}")),
         }

@@ -1,22 +1,22 @@
 //! FullCar: the nonlinear full-car model with a front stabilizer bar as an
-//! FMI 2.0 co-simulation FMU.
+//! FMI 2.0 co-simulation FMU (docs/MODEL.md; the layers in ARCHITECTURE.md).
 //!
-//! Layers, each readable alone:
-//! - [`model`]: the physics of SPEC section 1 (no FMI, no solver);
-//! - [`road`]: the square-wave road of paper Eq. 10;
-//! - [`solver`]: Dormand-Prince 5(4) with dense output, and RK4 (no car);
-//! - [`sim`]: a run: model + road + solver + permanent-regime statistics;
-//! - [`vars`]: the variable table behind modelDescription.xml and get/set;
-//! - `fmu`: the run as a model of the FMI glue crate `fmi2_export` (state
-//!   machine, get/set, FMU state, C ABI; no springs), and the C exports.
+//! Layers, each readable alone, each depending only on those above it:
+//! - [`model`]: the physics of docs/MODEL.md sections 1-3 (no FMI, no solver);
+//! - [`road`]: the square-wave road of paper Eq. 10 as the solver tracks it;
+//! - [`solver`]: Dormand-Prince 5(4) with dense output, RK4, root finders
+//!   (no car);
+//! - [`sim`]: a run: model + road + solver + events + statistics (no FMI);
+//! - [`fmi`]: the variable table behind modelDescription.xml and get/set,
+//!   the output snapshot, and the run as a model of the FMI glue crate
+//!   `fmi2_export` (state machine, get/set, FMU state, C ABI; no springs),
+//!   with the C exports.
 
 pub use sim_base::blob;
+pub mod fmi;
 pub mod model;
 pub mod road;
 pub mod sim;
 pub mod solver;
-pub mod vars;
 
-mod fmu;
-
-pub use vars::model_description;
+pub use fmi::model_description;

@@ -598,7 +598,7 @@ fn unknown_value_references() {
     expect_error(&fmu, &["fmi2GetRealOutputDerivatives", "100000"], || {
         fmu.get_output_derivatives(&bad, &[1]).0
     });
-    let n = fullcar::vars::VARS.len() as Vr;
+    let n = fullcar::fmi::VARS.len() as Vr;
     expect_error(&fmu, &["fmi2GetReal", &n.to_string()], || {
         fmu.get_real(&[n]).0
     });

@@ -641,7 +641,7 @@ fn mut_or_null<T>(v: &mut [T], null: bool) -> *mut T {
 
 /// The value references of `a`, and the nvr passed.
 fn resolve(a: &Arrays) -> (Vec<Vr>, usize) {
-    let n_table = fullcar::vars::VARS.len();
+    let n_table = fullcar::fmi::VARS.len();
     let vrs: Vec<Vr> = a
         .vrs
         .iter()
@@ -659,11 +659,11 @@ fn start_value(vr: Vr) -> Option<f64> {
     static STARTS: std::sync::OnceLock<Vec<Option<f64>>> = std::sync::OnceLock::new();
     let starts = STARTS.get_or_init(|| {
         let md = fullcar::model_description();
-        fullcar::vars::VARS
+        fullcar::fmi::VARS
             .iter()
             .zip(&md.variables)
             .map(|(v, x)| match v.access {
-                fullcar::vars::Access::Param { .. } | fullcar::vars::Access::Input(_) => x.start,
+                fullcar::fmi::Access::Param { .. } | fullcar::fmi::Access::Input(_) => x.start,
                 _ => None,
             })
             .collect()

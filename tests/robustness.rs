@@ -1083,10 +1083,10 @@ fn no_step_blocks_the_master() {
 
 // ------------------------------------------------------------------ bad parameters and inputs
 
-fn real_parameters() -> Vec<&'static fullcar::vars::Var> {
-    fullcar::vars::VARS
+fn real_parameters() -> Vec<&'static fullcar::fmi::Var> {
+    fullcar::fmi::VARS
         .iter()
-        .filter(|v| matches!(v.access, fullcar::vars::Access::Param { .. }))
+        .filter(|v| matches!(v.access, fullcar::fmi::Access::Param { .. }))
         .filter(|v| format!("{:?}", v.ty) == "Real")
         .collect()
 }
@@ -1168,8 +1168,8 @@ fn model_description_declares_every_range_the_fmu_enforces() {
 #[test]
 fn out_of_range_values_are_refused_with_name_value_and_range() {
     let mut checked = 0;
-    for (i, v) in fullcar::vars::VARS.iter().enumerate() {
-        if !matches!(v.access, fullcar::vars::Access::Param { .. }) {
+    for (i, v) in fullcar::fmi::VARS.iter().enumerate() {
+        if !matches!(v.access, fullcar::fmi::Access::Param { .. }) {
             continue;
         }
         let vr = i as Vr;

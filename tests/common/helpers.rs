@@ -11,7 +11,7 @@ pub const H: f64 = 1e-3;
 /// Value references of every variable of a type ("Real", "Integer", "Boolean"),
 /// optionally only those of one causality ("Output", "Parameter", "Input", ...).
 pub fn vrs_of(ty: &str, causality: Option<&str>) -> Vec<Vr> {
-    fullcar::vars::VARS
+    fullcar::fmi::VARS
         .iter()
         .enumerate()
         .filter(|(_, v)| format!("{:?}", v.ty) == ty)
@@ -21,7 +21,7 @@ pub fn vrs_of(ty: &str, causality: Option<&str>) -> Vec<Vr> {
 }
 
 pub fn name_of(vr: Vr) -> &'static str {
-    fullcar::vars::VARS[vr as usize].name
+    fullcar::fmi::VARS[vr as usize].name
 }
 
 #[track_caller]

@@ -531,7 +531,7 @@ pub fn try_instantiate(args: InstantiateArgs) -> Result<Fmu, Vec<LogMsg>> {
 
 /// Value reference of a variable by name.
 pub fn vr(name: &str) -> Vr {
-    fullcar::vars::vr(name).unwrap_or_else(|| panic!("no variable named {name}"))
+    fullcar::fmi::vr(name).unwrap_or_else(|| panic!("no variable named {name}"))
 }
 
 fn ptr_or_null<T>(s: &[T]) -> *const T {

@@ -1,15 +1,13 @@
 //! The one table of FullCar's variables. Its order gives each variable its
 //! value reference (the index); it generates modelDescription.xml
-//! ([`model_description()`]) and drives fmi2Get*/fmi2Set* in the FMI layer.
-//! Parameter start values are read from [`Config::default`], so no value
-//! reference and no default is written twice.
+//! ([`super::model_description`]) and drives fmi2Get*/fmi2Set* in the FMI
+//! glue. Parameter start values are read from [`Config::default`], so no
+//! value reference and no default is written twice.
 
-use crate::model::{Car, ANGLE_BOUND, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
-use crate::sim::{Config, Method, RoadMode, Sim, Stats, N_MAX, X0_NAMES};
-use crate::solver::Counters;
-use model_description::{DefaultExperiment, Fmu, Unit};
-use std::cell::OnceCell;
-use std::sync::{Arc, LazyLock};
+use super::Snapshot;
+use crate::model::{ANGLE_BOUND, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
+use crate::sim::{Config, Method, RoadMode, N_MAX, X0_NAMES};
+use std::sync::LazyLock;
 
 /// A row of FullCar's table (the glue's row type for this model).
 pub type Var = fmi2_export::Var<Config, Snapshot>;
@@ -21,92 +19,6 @@ pub const STATE_NAMES: [&str; NX] = [
     "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr", "dz_s", "dphi", "dtheta",
     "dz_u_fl", "dz_u_fr", "dz_u_rl", "dz_u_rr",
 ];
-
-/// What the outputs read: taken once after each change, not per get. The
-/// state, road and statistics are copied; the forces and accelerations (a
-/// right-hand-side evaluation and the force laws, Eqs. 1-9) are computed on
-/// the first read of an output that needs them, so a master that reads only
-/// positions does not pay for them.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Snapshot {
-    pub t: f64,
-    pub x: [f64; NX],
-    pub road: [f64; 4],
-    pub f_act: [f64; 4],
-    pub stats: Stats,
-    pub counters: Counters,
-    car: Option<Arc<Car>>,
-    derived: OnceCell<Derived>,
-}
-
-/// The outputs that need the forces.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Derived {
-    /// a_z_s, a_phi, a_theta
-    pub acc: [f64; 3],
-    pub defl: [f64; 4],
-    pub f_tire: [f64; 4],
-    pub m_bar: f64,
-    /// time derivative of the state (for fmi2GetRealOutputDerivatives)
-    pub dx: [f64; NX],
-}
-
-impl Snapshot {
-    /// Every value an output can show is finite.
-    pub fn is_finite(&self) -> bool {
-        let s = &self.stats;
-        let d = self.derived();
-        [self.t, d.m_bar, s.a_z_s_rms]
-            .iter()
-            .chain(&self.x)
-            .chain(&d.acc)
-            .chain(&self.road)
-            .chain(&d.defl)
-            .chain(&d.f_tire)
-            .chain(&d.dx)
-            .chain(&s.max)
-            .all(|v| v.is_finite())
-    }
-
-    pub fn of(sim: &Sim) -> Snapshot {
-        let mut s = Snapshot::default();
-        s.refresh(sim);
-        s
-    }
-
-    /// [`Snapshot::of`] into an existing snapshot: the car is shared again
-    /// only if it is another one (no reference-count traffic per step).
-    pub fn refresh(&mut self, sim: &Sim) {
-        self.t = sim.t();
-        (self.x, self.stats) = sim.x_and_stats();
-        self.road = sim.road_now();
-        self.f_act = sim.f_act();
-        self.counters = sim.counters();
-        if !self.car.as_ref().is_some_and(|c| Arc::ptr_eq(c, sim.car())) {
-            self.car = Some(Arc::clone(sim.car()));
-        }
-        self.derived = OnceCell::new();
-    }
-
-    /// Forces and accelerations at the snapshot's state (computed once).
-    pub fn derived(&self) -> &Derived {
-        self.derived.get_or_init(|| {
-            let Some(car) = &self.car else {
-                return Derived::default();
-            };
-            let mut dx = [0.0; NX];
-            car.rhs(&self.x, &self.road, &self.f_act, &mut dx);
-            let f = car.forces(&self.x, &self.road, &self.f_act);
-            Derived {
-                acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
-                defl: f.u,
-                f_tire: f.f_tire,
-                m_bar: f.m_bar,
-                dx,
-            }
-        })
-    }
-}
 
 macro_rules! param {
     ($($t:tt)+) => { fmi2_export::real_param!(Config, $($t)+) };
@@ -479,52 +391,6 @@ const X0_ACCESS: [Access; NX] = x0_access!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
 /// Value reference of a variable by name (for tests and tools).
 pub fn vr(name: &str) -> Option<u32> {
     fmi2_export::vars::vr_of(&VARS, name)
-}
-
-fn units() -> Vec<Unit> {
-    let deg = 180.0 / std::f64::consts::PI;
-    vec![
-        Unit::si("1", 0, 0, 0, 0),
-        Unit::si("s", 0, 0, 1, 0),
-        Unit::si("Hz", 0, 0, -1, 0),
-        Unit::si("m", 0, 1, 0, 0),
-        Unit::si("m/s", 0, 1, -1, 0),
-        Unit::si("m/s2", 0, 1, -2, 0),
-        Unit::si("rad", 0, 0, 0, 1).shown_in("deg", deg),
-        Unit::si("rad/s", 0, 0, -1, 1).shown_in("deg/s", deg),
-        Unit::si("rad/s2", 0, 0, -2, 1),
-        Unit::deg(),
-        Unit::si("kg", 1, 0, 0, 0),
-        Unit::si("kg.m2", 1, 2, 0, 0),
-        Unit::si("N", 1, 1, -2, 0),
-        Unit::si("N.m", 1, 2, -2, 0),
-        Unit::si("N.m/rad", 1, 2, -2, -1),
-        Unit::si("N/m", 1, 0, -2, 0),
-        Unit::si("N/m3", 1, -2, -2, 0),
-        Unit::si("N.s/m", 1, 0, -1, 0),
-        // N (s/m)^0.5 has half-integer SI exponents: no BaseUnit can say it
-        Unit {
-            name: "N.s0.5/m0.5",
-            base: None,
-            display_units: vec![],
-        },
-    ]
-}
-
-/// The interface of FullCar.fmu, generated from [`VARS`].
-pub fn model_description() -> Fmu {
-    fmi2_export::describe::<Sim>(
-        "FullCar",
-        "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
-         with its own adaptive Dormand-Prince 5(4) solver",
-        units(),
-        DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 20.0,
-            tolerance: 1e-6,
-            step_size: 1e-3,
-        },
-    )
 }
 
 /// A table row by name.

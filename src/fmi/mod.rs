@@ -1,9 +1,17 @@
 //! FullCar as a model of the FMI glue ([`fmi2_export`]): the run ([`Sim`])
-//! behind the variable table ([`crate::vars`]). This adapter is all the
-//! FMI layer sees of the car, and all the car sees of FMI.
+//! behind the variable table ([`VARS`]), with the output snapshot and the
+//! modelDescription.xml generated from the table. This layer is all the
+//! FMI glue sees of the car, and all the car sees of FMI.
+
+mod describe;
+mod snapshot;
+mod table;
+
+pub use describe::model_description;
+pub use snapshot::{Derived, Snapshot};
+pub use table::{by_name, check_ranges, set_parameter, vr, Access, Var, STATE_NAMES, VARS};
 
 use crate::sim::{Config, Inputs, Sim};
-use crate::vars::{Snapshot, STATE_NAMES, VARS};
 use fmi2_export::{Interface, Model};
 use sim_base::blob::{BlobError, Reader, Writer};
 use sim_base::{ParamError, Ramp};
@@ -14,13 +22,13 @@ impl Model for Sim {
     type Snapshot = Snapshot;
     const NAME: &'static str = "FullCar";
 
-    fn vars() -> &'static [crate::vars::Var] {
+    fn vars() -> &'static [Var] {
         &VARS
     }
 
     fn interface() -> &'static Interface {
         static INTERFACE: OnceLock<Interface> = OnceLock::new();
-        INTERFACE.get_or_init(|| Interface::new(crate::vars::model_description().guid()))
+        INTERFACE.get_or_init(|| Interface::new(model_description().guid()))
     }
 
     fn new(cfg: Config) -> Sim {
@@ -42,7 +50,7 @@ impl Model for Sim {
 
     /// The ranges the table declares, then the physics' own rules.
     fn start(&mut self, t0: f64) -> Result<(), ParamError> {
-        crate::vars::check_ranges(&self.cfg)?;
+        check_ranges(&self.cfg)?;
         Sim::start(self, t0)
     }
 

@@ -1,0 +1,51 @@
+//! FullCar's modelDescription.xml: its units and header, and the variables
+//! of [`super::VARS`].
+
+use crate::sim::Sim;
+use model_description::{DefaultExperiment, Fmu, Unit};
+
+fn units() -> Vec<Unit> {
+    let deg = 180.0 / std::f64::consts::PI;
+    vec![
+        Unit::si("1", 0, 0, 0, 0),
+        Unit::si("s", 0, 0, 1, 0),
+        Unit::si("Hz", 0, 0, -1, 0),
+        Unit::si("m", 0, 1, 0, 0),
+        Unit::si("m/s", 0, 1, -1, 0),
+        Unit::si("m/s2", 0, 1, -2, 0),
+        Unit::si("rad", 0, 0, 0, 1).shown_in("deg", deg),
+        Unit::si("rad/s", 0, 0, -1, 1).shown_in("deg/s", deg),
+        Unit::si("rad/s2", 0, 0, -2, 1),
+        Unit::deg(),
+        Unit::si("kg", 1, 0, 0, 0),
+        Unit::si("kg.m2", 1, 2, 0, 0),
+        Unit::si("N", 1, 1, -2, 0),
+        Unit::si("N.m", 1, 2, -2, 0),
+        Unit::si("N.m/rad", 1, 2, -2, -1),
+        Unit::si("N/m", 1, 0, -2, 0),
+        Unit::si("N/m3", 1, -2, -2, 0),
+        Unit::si("N.s/m", 1, 0, -1, 0),
+        // N (s/m)^0.5 has half-integer SI exponents: no BaseUnit can say it
+        Unit {
+            name: "N.s0.5/m0.5",
+            base: None,
+            display_units: vec![],
+        },
+    ]
+}
+
+/// The interface of FullCar.fmu, generated from [`VARS`].
+pub fn model_description() -> Fmu {
+    fmi2_export::describe::<Sim>(
+        "FullCar",
+        "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
+         with its own adaptive Dormand-Prince 5(4) solver",
+        units(),
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            tolerance: 1e-6,
+            step_size: 1e-3,
+        },
+    )
+}

@@ -1,0 +1,94 @@
+//! What the outputs of one communication point read, taken from the run
+//! once after each change.
+
+use crate::model::{Car, NX, PHI, THETA, VEL, Z_S};
+use crate::sim::{Sim, Stats};
+use crate::solver::Counters;
+use std::cell::OnceCell;
+use std::sync::Arc;
+
+/// What the outputs read: taken once after each change, not per get. The
+/// state, road and statistics are copied; the forces and accelerations (a
+/// right-hand-side evaluation and the force laws, Eqs. 1-9) are computed on
+/// the first read of an output that needs them, so a master that reads only
+/// positions does not pay for them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Snapshot {
+    pub t: f64,
+    pub x: [f64; NX],
+    pub road: [f64; 4],
+    pub f_act: [f64; 4],
+    pub stats: Stats,
+    pub counters: Counters,
+    car: Option<Arc<Car>>,
+    derived: OnceCell<Derived>,
+}
+
+/// The outputs that need the forces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Derived {
+    /// a_z_s, a_phi, a_theta
+    pub acc: [f64; 3],
+    pub defl: [f64; 4],
+    pub f_tire: [f64; 4],
+    pub m_bar: f64,
+    /// time derivative of the state (for fmi2GetRealOutputDerivatives)
+    pub dx: [f64; NX],
+}
+
+impl Snapshot {
+    /// Every value an output can show is finite.
+    pub fn is_finite(&self) -> bool {
+        let s = &self.stats;
+        let d = self.derived();
+        [self.t, d.m_bar, s.a_z_s_rms]
+            .iter()
+            .chain(&self.x)
+            .chain(&d.acc)
+            .chain(&self.road)
+            .chain(&d.defl)
+            .chain(&d.f_tire)
+            .chain(&d.dx)
+            .chain(&s.max)
+            .all(|v| v.is_finite())
+    }
+
+    pub fn of(sim: &Sim) -> Snapshot {
+        let mut s = Snapshot::default();
+        s.refresh(sim);
+        s
+    }
+
+    /// [`Snapshot::of`] into an existing snapshot: the car is shared again
+    /// only if it is another one (no reference-count traffic per step).
+    pub fn refresh(&mut self, sim: &Sim) {
+        self.t = sim.t();
+        (self.x, self.stats) = sim.x_and_stats();
+        self.road = sim.road_now();
+        self.f_act = sim.f_act();
+        self.counters = sim.counters();
+        if !self.car.as_ref().is_some_and(|c| Arc::ptr_eq(c, sim.car())) {
+            self.car = Some(Arc::clone(sim.car()));
+        }
+        self.derived = OnceCell::new();
+    }
+
+    /// Forces and accelerations at the snapshot's state (computed once).
+    pub fn derived(&self) -> &Derived {
+        self.derived.get_or_init(|| {
+            let Some(car) = &self.car else {
+                return Derived::default();
+            };
+            let mut dx = [0.0; NX];
+            car.rhs(&self.x, &self.road, &self.f_act, &mut dx);
+            let f = car.forces(&self.x, &self.road, &self.f_act);
+            Derived {
+                acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
+                defl: f.u,
+                f_tire: f.f_tire,
+                m_bar: f.m_bar,
+                dx,
+            }
+        })
+    }
+}
