@@ -11,7 +11,7 @@ pub use describe::model_description;
 pub use snapshot::{Derived, Snapshot};
 pub use table::{by_name, check_ranges, set_parameter, vr, Access, Var, STATE_NAMES, VARS};
 
-use crate::sim::{Config, Inputs, Sim};
+use crate::sim::{Config, Inputs, Sim, SimError};
 use fmi2_export::{Interface, Model};
 use sim_base::blob::{BlobError, Reader, Writer};
 use sim_base::{ParamError, Ramp};
@@ -20,6 +20,7 @@ use std::sync::OnceLock;
 impl Model for Sim {
     type Config = Config;
     type Snapshot = Snapshot;
+    type Error = SimError;
     const NAME: &'static str = "FullCar";
 
     fn vars() -> &'static [Var] {
@@ -74,8 +75,8 @@ impl Model for Sim {
         Sim::set_inputs(self, x);
     }
 
-    fn advance(&mut self, t_end: f64) -> Result<(), String> {
-        Sim::advance(self, t_end).map_err(|e| e.to_string())
+    fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
+        Sim::advance(self, t_end)
     }
 
     fn snapshot(&self) -> Snapshot {

@@ -40,7 +40,6 @@ use stepper::Stepper;
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
-    Param(ParamError),
     Solver(SolverError),
     /// more steps in one advance than any sane run needs
     TooManySteps {
@@ -52,7 +51,6 @@ pub enum SimError {
 impl std::fmt::Display for SimError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            SimError::Param(e) => e.fmt(f),
             SimError::Solver(e) => e.fmt(f),
             SimError::TooManySteps { t, steps } => {
                 write!(
@@ -64,11 +62,8 @@ impl std::fmt::Display for SimError {
     }
 }
 
-impl From<ParamError> for SimError {
-    fn from(e: ParamError) -> Self {
-        SimError::Param(e)
-    }
-}
+impl std::error::Error for SimError {}
+
 impl From<SolverError> for SimError {
     fn from(e: SolverError) -> Self {
         SimError::Solver(e)

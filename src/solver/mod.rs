@@ -61,3 +61,5 @@ impl std::fmt::Display for SolverError {
         }
     }
 }
+
+impl std::error::Error for SolverError {}

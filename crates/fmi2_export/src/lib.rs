@@ -60,6 +60,8 @@ pub trait Model: Clone + Sized + 'static {
     type Config: Clone + Default + 'static;
     /// What outputs read, computed once after each change ([`Model::snapshot`]).
     type Snapshot: Clone + Default + 'static;
+    /// Why [`Model::advance`] failed; the glue logs its text.
+    type Error: std::fmt::Display;
 
     /// The variable table, in value-reference order.
     fn vars() -> &'static [Var<Self::Config, Self::Snapshot>];
@@ -84,7 +86,7 @@ pub trait Model: Clone + Sized + 'static {
     fn set_inputs(&mut self, inputs: &[Ramp]);
     /// Advances to `t_end`; on failure the model stays at its last good time,
     /// reported by [`Model::t`].
-    fn advance(&mut self, t_end: f64) -> Result<(), String>;
+    fn advance(&mut self, t_end: f64) -> Result<(), Self::Error>;
 
     fn snapshot(&self) -> Self::Snapshot;
     /// Makes `s` the snapshot of now. The default builds a new one; a model

@@ -61,6 +61,7 @@ static VARS: LazyLock<Vec<Var<Cfg, Snap>>> = LazyLock::new(|| {
 impl Model for Osc {
     type Config = Cfg;
     type Snapshot = Snap;
+    type Error = std::convert::Infallible;
     const NAME: &'static str = "Osc";
 
     fn vars() -> &'static [Var<Cfg, Snap>] {
@@ -112,7 +113,7 @@ impl Model for Osc {
         self.u = inputs[0];
         self.handed += 1;
     }
-    fn advance(&mut self, t_end: f64) -> Result<(), String> {
+    fn advance(&mut self, t_end: f64) -> Result<(), Self::Error> {
         // exact for a constant input over the step (the ramp's value at its start)
         let (w, u, h) = (self.cfg.w, self.u.at(self.t), t_end - self.t);
         let c = u / (w * w);

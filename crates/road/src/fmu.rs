@@ -146,6 +146,7 @@ pub struct RoadFmu {
 impl Model for RoadFmu {
     type Config = RoadParams;
     type Snapshot = Snapshot;
+    type Error = std::convert::Infallible;
     const NAME: &'static str = "Road";
 
     fn vars() -> &'static [Row] {
@@ -193,7 +194,7 @@ impl Model for RoadFmu {
 
     fn set_inputs(&mut self, _inputs: &[fmi2_export::Ramp]) {}
 
-    fn advance(&mut self, t_end: f64) -> Result<(), String> {
+    fn advance(&mut self, t_end: f64) -> Result<(), Self::Error> {
         self.t = t_end;
         self.steps += 1;
         Ok(())
