@@ -9,7 +9,7 @@
 //! as one 20 s step and as 20 000 steps of 1 ms (median of several runs), the
 //! solver's work (accepted and rejected steps, RHS evaluations), the max
 //! error of the positions on the 1 ms grid against a tolerance-1e-12 run,
-//! and the largest relative difference of the statistics (SPEC 1.6) between
+//! and the largest relative difference of the statistics (MODEL.md §6) between
 //! the two step patterns. Methods: damper reversals located with the steps
 //! next to them in r = sqrt|t - t*| (`sqrt_substitution`), reversals located
 //! and stepped in t (the default), plain DOPRI5 stepping over them, and

@@ -1,5 +1,5 @@
 //! Physics of the nonlinear full-car model with a front stabilizer bar
-//! (SPEC section 1, paper Eqs. 1-9). Nothing here knows about FMI or about
+//! (docs/MODEL.md §1-3, paper Eqs. 1-9). Nothing here knows about FMI or about
 //! the solver: it maps a state, a road and actuator forces to derivatives.
 
 use sim_base::check;
@@ -17,7 +17,7 @@ pub const Z_U: usize = 3;
 /// Offset from a position to its velocity.
 pub const VEL: usize = 7;
 
-/// The largest body roll and pitch |phi|, |theta| [rad] the model takes
+/// The largest body roll and pitch |phi|, |theta| (rad) the model takes
 /// (about 86 degrees; the lever arms scale with their cosines).
 pub const ANGLE_BOUND: f64 = 1.5;
 
@@ -28,13 +28,13 @@ pub const RL: usize = 2;
 pub const RR: usize = 3;
 pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 
-/// Roll sign rho_j of each corner (+1 left, -1 right), SPEC 1.1.
+/// Roll sign rho_j of each corner (+1 left, -1 right), MODEL.md §1.
 const RHO: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
 /// Exact sine and cosine (to an ulp or two), fast for the small body
 /// angles the car actually reaches: Taylor series through x^17 / x^18 for
 /// |x| <= 0.8 (truncation below 1e-19), the library functions beyond.
-/// Not the small-angle approximation: SPEC 1.1 wants the exact trigonometry.
+/// Not the small-angle approximation: MODEL.md §1 wants the exact trigonometry.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     let ax = x.abs();
@@ -89,7 +89,7 @@ fn horner<const N: usize>(y: f64, c: &[f64; 9]) -> f64 {
     p
 }
 
-/// Car parameters by their SPEC 1.5 names (paper Table 1).
+/// Car parameters by their MODEL.md §5 names (paper Table 1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CarParams {
     pub m_s: f64,
@@ -117,7 +117,7 @@ pub struct CarParams {
 }
 
 impl Default for CarParams {
-    /// Paper Table 1 / SPEC 1.5.
+    /// Paper Table 1 / MODEL.md §5.
     fn default() -> Self {
         CarParams {
             m_s: 1500.0,
@@ -153,7 +153,7 @@ impl CarParams {
     }
 
     /// Physical ranges. The damper is monotone in u-dot (so the motion is
-    /// unique) only while c_lin > |c_asym| (SPEC 1.2).
+    /// unique) only while c_lin > |c_asym| (MODEL.md §2).
     pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             ("m_s", self.m_s),
@@ -197,7 +197,7 @@ impl CarParams {
                 name,
                 c_asym,
                 c_asym.abs() < c_lin,
-                format!("must satisfy |{name}| < {lin} = {c_lin:?} (monotone damper, SPEC 1.2)"),
+                format!("must satisfy |{name}| < {lin} = {c_lin:?} (monotone damper, docs/MODEL.md section 2)"),
             )?;
         }
         Ok(())
@@ -214,7 +214,7 @@ pub struct Car {
     c_asym: [f64; 4],
     k_tire: [f64; 4],
     inv_m_u: [f64; 4],
-    /// pitch lever lambda_j: -a front, +b rear (SPEC 1.1)
+    /// pitch lever lambda_j: -a front, +b rear (MODEL.md §1)
     lambda: [f64; 4],
     /// rho_j * s / 2
     rho_half_s: [f64; 4],
@@ -253,7 +253,7 @@ pub struct Forces {
 /// (the reversal tests and predictions), and they cost two cosines there.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Kinematics {
-    /// deflection rate u-dot_j (SPEC 1.1)
+    /// deflection rate u-dot_j (MODEL.md §1)
     pub du: [f64; 4],
     pub cos_theta: f64,
     pub cos_phi: f64,
@@ -280,14 +280,14 @@ impl Car {
         }
     }
 
-    /// Suspension deflection rates u-dot_j (SPEC 1.1): the damper reversals are their roots.
+    /// Suspension deflection rates u-dot_j (MODEL.md §1): the damper reversals are their roots.
     #[inline]
     pub fn deflection_rates(&self, x: &[f64], du: &mut [f64; 4]) {
         *du = self.kinematics(x).du;
     }
 
     /// The weights of the body rates in u-dot_j at the angles whose cosines
-    /// are given (SPEC 1.1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j'
+    /// are given (MODEL.md §1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j'
     /// with w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the
     /// velocities, so a caller can combine polynomials of them into one.
     #[inline]
@@ -311,7 +311,7 @@ impl Car {
         }
     }
 
-    /// u-dot_j of one corner (SPEC 1.1).
+    /// u-dot_j of one corner (MODEL.md §1).
     #[inline]
     pub fn deflection_rate(&self, x: &[f64; NX], j: usize) -> f64 {
         let mut du = [0.0; 4];
@@ -346,7 +346,7 @@ impl Car {
         self.c_nl[a] == self.c_nl[b] && self.inv_m_u[a] == self.inv_m_u[b]
     }
 
-    /// Deflection u_j and its rate of corner j (SPEC 1.1) from the state and
+    /// Deflection u_j and its rate of corner j (MODEL.md §1) from the state and
     /// the sines and cosines of theta and phi.
     #[inline(always)]
     fn corner(&self, x: &[f64; NX], j: usize, th: (f64, f64), ph: (f64, f64)) -> (f64, f64) {
@@ -377,7 +377,7 @@ impl Car {
         -self.k_bar * (x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s)
     }
 
-    /// Corner kinematics and force laws (SPEC 1.1-1.2, paper Eqs. 1-4, 9).
+    /// Corner kinematics and force laws (MODEL.md §1-2, paper Eqs. 1-4, 9).
     pub fn forces(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> Forces {
         let x: &[f64; NX] = x.try_into().expect("14 states");
         let (s_th, c_th) = sin_cos(x[THETA]);
@@ -399,7 +399,7 @@ impl Car {
         f
     }
 
-    /// Equations of motion (SPEC 1.3, paper Eqs. 5-7 with the pitch typo fixed):
+    /// Equations of motion (MODEL.md §3, paper Eqs. 5-7 with the pitch typo fixed):
     /// writes dx = (velocities, accelerations), and returns the kinematics
     /// it used. The hot path of the solver: the same laws as
     /// [`Car::forces`], without filling its record.

@@ -1,5 +1,5 @@
-//! Physics tests: every equation of SPEC section 1 against checks that do not
-//! use the crate's own formulas (an independent SPEC transcription in
+//! Physics tests: every equation of docs/MODEL.md §1-6 against checks that do not
+//! use the crate's own formulas (an independent transcription of the model's contract in
 //! `physics/spec.rs`, hand-computed values, a linearised system matrix with
 //! its matrix exponential and modes, an energy balance, symmetry, closed-form
 //! road edges, and the convergence order of RK4).
@@ -115,13 +115,13 @@ fn random_state(rng: &mut Lcg, pos: f64, ang: f64, vel: f64, ang_vel: f64) -> [f
     x
 }
 
-/// Square-wave value of SPEC 1.4 away from an edge: h sgn(sin(2 pi f t + psi)).
+/// Square-wave value of MODEL.md §4 away from an edge: h sgn(sin(2 pi f t + psi)).
 fn sq_road(w: &SquareWave, t: f64) -> [f64; 4] {
     let (a, b) = (w.alpha_deg.to_radians(), w.beta_deg.to_radians());
     [0.0, a, b, a + b].map(|psi| w.h * spec::sgn((2.0 * PI * w.f * t + psi).sin()))
 }
 
-/// Edge times of SPEC 1.4 in (0, t_end], closed form t = (n - psi/pi) / (2 f), sorted.
+/// Edge times of MODEL.md §4 in (0, t_end], closed form t = (n - psi/pi) / (2 f), sorted.
 fn edge_times(w: &SquareWave, t_end: f64) -> Vec<(f64, usize)> {
     let psi_over_pi = [0.0, w.alpha_deg, w.beta_deg, w.alpha_deg + w.beta_deg].map(|d| d / 180.0);
     let mut edges = vec![];
@@ -427,7 +427,7 @@ fn linear_response_error(car: &CarParams, x0: [f64; NX], road: [f64; 4], tol: f6
 #[test]
 fn free_vibration_matches_matrix_exponential() {
     // positions 1e-5 (m, rad): the neglected sin/cos terms are ~1e-10
-    // relative, ~1e-15 absolute, so the bound is the accuracy SPEC 3 promises,
+    // relative, ~1e-15 absolute, so the bound is the accuracy MODEL.md §7 promises,
     // 10 tol (a wrong coefficient anywhere shows at >= 1e-3 of the amplitude).
     let tol = 1e-12;
     let mut rng = Lcg(0x5eed_0004);
@@ -692,7 +692,7 @@ fn exact_trigonometry_in_the_deflections() {
     x[THETA + VEL] = -0.4;
     x[Z_U + VEL..Z_U + VEL + 4].copy_from_slice(&[0.2, -0.1, 0.05, 0.3]);
     let f = car.forces(&x, &[0.0; 4], &[0.0; 4]);
-    // SPEC 1.1 by hand: lambda = (-a, -a, b, b), rho = (+1, -1, +1, -1)
+    // MODEL.md §1 by hand: lambda = (-a, -a, b, b), rho = (+1, -1, +1, -1)
     let lam = [-1.4, -1.4, 1.7, 1.7];
     let rho = [1.0, -1.0, 1.0, -1.0];
     for j in 0..4 {
@@ -746,7 +746,7 @@ fn exact_trigonometry_in_the_deflections() {
             );
         }
     }
-    // forces and moments of that state against the SPEC transcription
+    // forces and moments of that state against the independent transcription
     let s = spec::forces(&p, &x, &[0.0; 4], &[0.0; 4]);
     for j in 0..4 {
         assert!((f.f_spring[j] - s.fs[j]).abs() <= 1e-12 * s.fs[j].abs().max(1.0));
@@ -780,7 +780,7 @@ fn pitch_equation_sign_uses_plus_for_the_rear_damper() {
         assert!((f.f_spring[RL] - fs).abs() < 1e-9 && (f.f_damper[RL] - fc).abs() < 1e-9);
         let mut dx = [0.0; NX];
         car.rhs(&x, &[0.0; 4], &[0.0; 4], &mut dx);
-        // SPEC 1.3: I_theta theta'' = -cos(theta) sum lambda_j P_j, lambda_rl = +b
+        // MODEL.md §3: I_theta theta'' = -cos(theta) sum lambda_j P_j, lambda_rl = +b
         let right = -theta.cos() * p.b * (fs + fc) / p.i_theta;
         let typo = -theta.cos() * p.b * (fs - fc) / p.i_theta;
         assert!(right < 0.0, "a rear push lifts the rear: theta'' < 0");
@@ -850,7 +850,7 @@ fn damper_law_and_its_parameter_range() {
 
 #[test]
 fn rhs_matches_spec_transcription_at_random_states() {
-    // all of SPEC 1.1-1.3 at once, with roads and actuator forces
+    // all of MODEL.md §1-3 at once, with roads and actuator forces
     let mut rng = Lcg(0x0007_0007);
     for k in 0..200 {
         let p = CarParams {

@@ -939,7 +939,7 @@ const BOUNDED: &[BoundedCase] = &[
 ];
 
 /// How long one doStep may keep the master waiting before it returns: 1000 times what
-/// the whole default 20 s run may cost (SPEC 3: 5 ms), in the release build the suite
+/// the whole default 20 s run may cost (MODEL.md §7: 5 ms), in the release build the suite
 /// runs in; an unoptimised build (plain `cargo test`) is some 20 times slower.
 const STEP_BOUND: Duration = Duration::from_secs(if cfg!(debug_assertions) { 100 } else { 5 });
 const CASE_ENV: &str = "FULLCAR_BOUNDED_CASE";

@@ -34,7 +34,7 @@ fn units() -> Vec<Unit> {
     ]
 }
 
-/// The interface of FullCar.fmu, generated from [`VARS`].
+/// The interface of FullCar.fmu, generated from [`super::VARS`].
 pub fn model_description() -> Fmu {
     fmi2_export::describe::<Sim>(
         "FullCar",

@@ -44,7 +44,7 @@ impl Model for Sim {
         &mut self.cfg
     }
 
-    /// The experiment tolerance is the solver's (SPEC 2, section 3).
+    /// The experiment tolerance is the solver's (MODEL.md §8, section 3).
     fn set_tolerance(&mut self, tol: f64) {
         self.cfg.tolerance = tol;
     }

@@ -1,32 +1,52 @@
-//! Error laws of DOPRI5 steps next to a damper reversal, where the
-//! acceleration has a square-root term c |t - t*|^(1/2) (see the derivation
-//! on [`KINK_END`]): what sizes the steps onto, off and towards a kink.
+//! Error laws of DOPRI5 steps next to a damper reversal: what sizes the
+//! steps towards, onto, off and after a kink.
+//!
+//! At a reversal t* of corner j, u-dot_j changes sign, and the damper's
+//! square-root term c_nl sqrt|u-dot_j| (docs/MODEL.md §2) has an infinite
+//! slope there. Near t* the wheel's acceleration carries a term
+//! C |t - t*|^(1/2), C the reversal's strength (`Car::reversal_strength`),
+//! so the solution is not smooth and a step next to t* does not err like
+//! h^5. DOPRI5's 5th-order weights b_i at the nodes c_i integrate that term
+//! over a step of size H with an error C H^1.5 T, where, for a step that
+//! starts rho H after t* and one that ends rho H before it,
+//!
+//! ```text
+//! T(rho)     = 2/3 ((1 + rho)^1.5 - rho^1.5) - sum_i b_i (rho + c_i)^(1/2)
+//! T_pre(rho) = |2/3 ((1 + rho)^1.5 - rho^1.5) - sum_i b_i (rho + 1 - c_i)^(1/2)|
+//! ```
+//!
+//! - On and off the kink (rho = 0): KINK_END = T_pre(0) for the step that
+//!   ends on t*, KINK_START = T(0) for the one that starts there. The
+//!   embedded error estimate (weights b_i - b*_i) sees only 1/6 and 1/37 of
+//!   these, so these steps are sized by the law, not by the estimate:
+//!   H = (allowed / (kappa C))^(2/3) ([`kink_step`]). A step that starts
+//!   `miss` before t* adds b_1 C miss^(1/2) H ([`kink_step_missed`]).
+//! - After the kink T falls as rho^-4.5, so the steps may grow back much
+//!   faster than the estimate (which scales like the kink's error, not like
+//!   h^5) would let them: [`KinkGrowth`], on a table of rho^-1.5 T(rho).
+//! - Towards the kink, a step ends where its error C H^1.5 T_pre(rho) takes
+//!   a share of the allowance ([`approach_gap`], on a table of T_pre).
+//!
+//! "Allowed" is [`kink_allowance`], the tolerance's scale of the wheel
+//! velocity with the controller's safety factor. The tests compute every
+//! constant again from the tableau.
 
 use super::*;
 
-/// Error constants of a DOPRI5 step next to a damper reversal, where the
-/// acceleration has a term c |t - t*|^(1/2): the 5th-order weights
-/// integrate (t* - t)^(1/2) over a step of size H that ends on t* with error
-/// KINK_END c H^1.5 (2/3 - sum b_i (1 - c_i)^(1/2)), where the embedded
-/// estimate sees only 0.0027 c H^1.5, six times less; and t^(1/2) over a
-/// step that starts on t* with error KINK_START c H^1.5 (2/3 - sum b_i
-/// c_i^(1/2)), where the estimate sees 0.0003 c H^1.5, 37 times less. So
-/// the steps on both sides of a reversal are sized by these, not by the
-/// estimate.
+/// T_pre(0): the error constant of a step that ends on a kink.
 pub(super) const KINK_END: f64 = 0.015_966_821_928_333;
 
+/// T(0): the error constant of a step that starts on a kink.
 pub(super) const KINK_START: f64 = 0.011_287_238_931_706;
 
 /// The error a step may make in a wheel velocity `v` next to a reversal:
-/// the tolerance's scale of that component with the controller's safety
-/// factor.
+/// the tolerance's scale of that component, with the safety factor 0.9.
 pub(super) fn kink_allowance(tol: f64, v: f64) -> f64 {
     0.9 * tol * (1.0 + v.abs())
 }
 
-/// The step of size H ending on (or starting at) a reversal of strength
-/// `c` whose error `kappa` c H^1.5 in the wheel velocity `v` fits the
-/// tolerance with the controller's safety factor.
+/// The step H onto (kappa = KINK_END) or off (KINK_START) a reversal of
+/// strength `c` whose error kappa c H^1.5 fits [`kink_allowance`].
 pub(super) fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
     if c > 0.0 {
         pow_approx(kink_allowance(tol, v) / (kappa * c), 2.0 / 3.0)
@@ -35,14 +55,9 @@ pub(super) fn kink_step(kappa: f64, c: f64, tol: f64, v: f64) -> f64 {
     }
 }
 
-/// The steps after a damper reversal at t*, where the acceleration has a
-/// term C (t - t*)^(1/2): a step of size h that starts at distance d = t -
-/// t* errs by C h^1.5 T(d/h), T the quadrature error of the DOPRI5 weights
-/// on (rho + s)^(1/2), s in [0, 1]. T(0) = KINK_START, and T falls as
-/// rho^-4.5, so the steps may grow back fast; the embedded estimate, which
-/// scales like the kink's error, not like h^5, would let them grow only
-/// slowly. `c` is C over the error allowed (0: no reversal to mind),
-/// `h_ref` the step in use before the reversal, to grow back to.
+/// The steps after a reversal at `t_star`, growing back to `h_ref` (the
+/// step before it) as fast as the error C h^1.5 T(d/h) allows; `c` is C
+/// over the error allowed (0: no reversal to mind).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct KinkGrowth {
     pub(super) t_star: f64,
@@ -129,13 +144,10 @@ impl KinkGrowth {
     }
 }
 
-/// The distance before a kink at which a step from distance `span` should
-/// end: the smallest gap d = rho H (rho on a grid, H = span / (1 + rho))
-/// whose step's kink error c H^1.5 T_pre(rho) takes no more than
-/// KINK_GROWTH_SHARE of the error allowed (`c`: the strength over the error
-/// allowed, as in [`KinkGrowth`]). A step that ends closer is rejected by the
-/// embedded estimate, which sees part of that error, or, worse, accepted.
-/// With H^1.5 = span^1.5 (1 + rho)^-1.5, one square root for the whole grid.
+/// How far before a kink a step from distance `span` should end: the
+/// smallest gap rho H (H = span / (1 + rho)) whose error c H^1.5 T_pre(rho)
+/// takes at most [`KINK_GROWTH_SHARE`] (`c` as in [`KinkGrowth`]). A step
+/// that ends closer is rejected by the estimate, or, worse, accepted.
 pub(super) fn approach_gap(c: f64, span: f64) -> f64 {
     let bound = KINK_GROWTH_SHARE / (c * span * span.sqrt());
     let k = APPROACH_ERROR
@@ -149,12 +161,8 @@ pub(super) fn approach_gap(c: f64, span: f64) -> f64 {
 /// The gaps before a kink that [`approach_gap`] tries, relative to the step.
 pub(super) const APPROACH_RHO: [f64; 10] = [0.03, 0.06, 0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.1, 1.6];
 
-/// T_pre(rho) (1 + rho)^-1.5 at [`APPROACH_RHO`], where T_pre(rho) is the
-/// quadrature error of DOPRI5's 5th-order weights on (rho + 1 - s)^(1/2), s
-/// in [0, 1]: a step of size H that ends rho H before a kink errs by C H^1.5
-/// T_pre(rho) (C: the square-root term's strength; T_pre(0) = KINK_END). A
-/// table, checked against the tableau in the tests: most steps near a
-/// reversal ask for it, and each value costs eight square roots.
+/// T_pre(rho) (1 + rho)^-1.5 at [`APPROACH_RHO`]: a table, since most
+/// steps near a reversal ask for it and each value costs eight square roots.
 pub(super) const APPROACH_ERROR: [f64; 10] = [
     3.142_985_211_4e-3,
     1.459_774_028_5e-3,

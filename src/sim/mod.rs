@@ -1,5 +1,5 @@
 //! A running simulation of the car: model + road + solver + permanent-regime
-//! statistics (SPEC 1.4-1.6). This is what the FMI layer drives, and what the
+//! statistics (MODEL.md §4-6). This is what the FMI layer drives, and what the
 //! native runner and the tests drive directly; it knows nothing of FMI.
 
 use crate::model::{
@@ -424,8 +424,8 @@ impl Sim {
 }
 
 /// Whether every value is finite: x * 0 is 0 for a finite x and NaN
-/// otherwise, summed in two lanes without an early exit (half the
-/// instructions of an `all` over `is_finite` here).
+/// otherwise, summed in two lanes without an early exit (so that it
+/// vectorises; this runs after every step).
 #[inline]
 fn all_finite<const K: usize>(v: &[f64; K]) -> bool {
     let mut lanes = [0.0f64; 2];

@@ -6,8 +6,7 @@ use super::*;
 
 /// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
 /// and one idle component (always 0, out of the error control) that makes
-/// the solver's loops run over pairs: with it they vectorise, 8% fewer
-/// instructions per run.
+/// the solver's loops run over pairs, so that they vectorise.
 pub const NY: usize = NX + 2;
 
 pub(super) const Q: usize = NX;

@@ -68,7 +68,7 @@ pub(super) const MAX_EXTRAPOLATION: f64 = 6.0;
 /// kink), a kink farther out goes unseen until the next step.
 pub(super) const SEARCH_AHEAD: f64 = 1.0 + APPROACH_RHO[APPROACH_RHO.len() - 1];
 
-/// State components that u-dot_j needs (SPEC 1.1): the body angles (for
+/// State components that u-dot_j needs (MODEL.md §1): the body angles (for
 /// their cosines), the body velocities and the wheel velocities.
 pub(super) const DU_INDEX: [usize; 9] = [
     PHI,
@@ -158,9 +158,9 @@ impl Sim {
         // an extrapolation much beyond the step says little
         let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
         // the four corners side by side, coefficient k of corner j at
-        // c[k][j] (so the loops vectorise: 2.5 % fewer instructions per run
-        // than corner by corner), then each corner's value and slope at the
-        // step's end and value at the end of the extrapolation
+        // c[k][j] (so that the loops vectorise), then each corner's value
+        // and slope at the step's end and value at the end of the
+        // extrapolation
         let pu: [[f64; 5]; 4] = std::array::from_fn(|j| self.stepper.dense_poly(Z_U + j + VEL));
         let c: [[f64; 4]; 5] = std::array::from_fn(|k| {
             std::array::from_fn(|j| pz[k] + w[j][0] * pth[k] + w[j][1] * pph[k] - pu[j][k])
@@ -200,8 +200,8 @@ impl Sim {
                 }
                 // the root of an extrapolation, to 1e-5 of the last step (a
                 // thousandth of the 1 % of a step within which a landing counts
-                // as on the kink, see `on_reversal`): to round-off, it cost
-                // Newton iterations and changed the statistics by 1e-12
+                // as on the kink, see `on_reversal`): finer costs Newton
+                // iterations and changes the statistics only by round-off
                 let s_tol = (4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old).max(1e-5);
                 let cj = corner(j);
                 let g = |s| quartic(&cj, s);

@@ -4,10 +4,10 @@
 
 use super::*;
 
-/// Positions whose maxima are tracked (SPEC 1.6): z_s, phi, theta, z_u_fl..rr.
+/// Positions whose maxima are tracked (MODEL.md §6): z_s, phi, theta, z_u_fl..rr.
 pub const N_MAX: usize = 7;
 
-/// Permanent-regime statistics (SPEC 1.6).
+/// Permanent-regime statistics (MODEL.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stats {
     pub open: bool,
@@ -78,7 +78,7 @@ const _: () = {
 
 /// Maxima over the last step of `ode` (in its own independent variable):
 /// the end value, and any interior extremum where the velocity of the dense
-/// output changes sign (SPEC 1.6).
+/// output changes sign (MODEL.md §6).
 pub(super) fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {

@@ -478,10 +478,9 @@ impl<const N: usize> Dopri5<N> {
             e[i] =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
-        // the weight multiplies, without a branch: the loop vectorises (5 %
-        // fewer instructions per run than testing the weight); a component
-        // left out weighs 0, and a 0 x inf = NaN there is passed over by max
-        // (a non-finite estimate itself is refused below)
+        // the weight multiplies, without a branch, so the loop vectorises;
+        // a component left out weighs 0, and a 0 x inf = NaN there is passed
+        // over by max (a non-finite estimate itself is refused below)
         let mut err: f64 = 0.0;
         for i in 0..N {
             let sc = self.atol[i] + self.rtol * y[i].abs().max(y_new[i].abs());

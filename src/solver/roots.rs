@@ -2,7 +2,7 @@
 //! output's quartics, and the quadratic of a cubic Hermite's slope.
 
 /// The quartic c0 + c1 s + ... + c4 s^4 (a dense-output component, see
-/// [`Dopri5::dense_poly`]) and its slope d/ds at s.
+/// [`super::Dopri5::dense_poly`]) and its slope d/ds at s.
 #[inline]
 pub fn quartic(c: &[f64; 5], s: f64) -> (f64, f64) {
     let v = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * c[4])));

@@ -1,8 +1,8 @@
-//! An independent reference of SPEC section 1, written from the SPEC text
+//! An independent reference of the model (docs/MODEL.md §1-6), written from its specification
 //! alone (it does not call `fullcar::model`; it only reads the parameter
 //! values out of `CarParams`). The physics tests compare the crate against it.
 //!
-//! State layout (SPEC 1.1 table order): Z_s, phi, theta, Z_u fl, fr, rl, rr,
+//! State layout (MODEL.md §1 table order): Z_s, phi, theta, Z_u fl, fr, rl, rr,
 //! then the seven velocities in the same order.
 
 #![allow(dead_code)]
@@ -20,7 +20,7 @@ pub type Mat7 = SMatrix<f64, 7, 7>;
 pub type Mat14 = SMatrix<f64, 14, 14>;
 pub type Vec14 = SVector<f64, 14>;
 
-/// One corner's constants (SPEC 1.1, 1.2: front values at fl/fr, rear at rl/rr).
+/// One corner's constants (MODEL.md §1, 1.2: front values at fl/fr, rear at rl/rr).
 #[derive(Debug, Clone, Copy)]
 pub struct Corner {
     pub k_lin: f64,
@@ -78,12 +78,12 @@ pub fn sgn(x: f64) -> f64 {
     }
 }
 
-/// Damper law of SPEC 1.2.
+/// Damper law of MODEL.md §2.
 pub fn damper(c: &Corner, du: f64) -> f64 {
     c.c_lin * du - c.c_asym * du.abs() + c.c_nl * du.abs().sqrt() * sgn(du)
 }
 
-/// Kinematics and forces of SPEC 1.1 / 1.2.
+/// Kinematics and forces of MODEL.md §1 / 1.2.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SpecForces {
     pub z: [f64; 4],
@@ -120,7 +120,7 @@ pub fn forces(p: &CarParams, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> Sp
     f
 }
 
-/// Equations of motion of SPEC 1.3.
+/// Equations of motion of MODEL.md §3.
 pub fn rhs(p: &CarParams, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> [f64; 14] {
     let cs = corners(p);
     let f = forces(p, x, road, f_act);
@@ -140,7 +140,7 @@ pub fn rhs(p: &CarParams, x: &[f64], road: &[f64; 4], f_act: &[f64; 4]) -> [f64;
 }
 
 /// Mechanical energy: kinetic + spring + tire + bar potential. Its rate along
-/// the equations of SPEC 1.3 (zero road, no actuator) is minus `dissipation`.
+/// the equations of MODEL.md §3 (zero road, no actuator) is minus `dissipation`.
 pub fn energy(p: &CarParams, x: &[f64], road: &[f64; 4]) -> f64 {
     let cs = corners(p);
     let f = forces(p, x, road, &[0.0; 4]);
@@ -164,7 +164,7 @@ pub fn dissipation(p: &CarParams, x: &[f64]) -> f64 {
     (0..4).map(|j| f.fc[j] * f.du[j]).sum()
 }
 
-/// Linearisation of SPEC 1.3 about rest with k_nl = c_nl = c_asym = 0:
+/// Linearisation of MODEL.md §3 about rest with k_nl = c_nl = c_asym = 0:
 /// diag(mass) q'' = -K q - C q' + R road.
 pub struct Linear {
     pub mass: [f64; 7],
@@ -173,7 +173,7 @@ pub struct Linear {
     pub r: SMatrix<f64, 7, 4>,
 }
 
-/// Built row by row from the equations of SPEC 1.3 with
+/// Built row by row from the equations of MODEL.md §3 with
 /// u_j = Z_s + lambda_j theta + rho_j (s/2) phi - Z_u,j (sin x = x, cos x = 1).
 pub fn linearise(p: &CarParams) -> Linear {
     let cs = corners(p);

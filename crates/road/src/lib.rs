@@ -3,7 +3,7 @@
 //! adapter to the FMI glue, exported by the cdylib crate `road_fmu`.
 //!
 //! Three profiles, chosen by [`Kind`]:
-//! - [`Kind::SquareWave`]: SPEC 1.4 / paper Eq. 10, a function of TIME:
+//! - [`Kind::SquareWave`]: MODEL.md §4 / paper Eq. 10, a function of TIME:
 //!   z_j(t) = h sq(2 pi f t + psi_j), psi = (0, alpha, beta, alpha + beta)
 //!   for (fl, fr, rl, rr), right continuous (z_fl(0) = +h). As in the paper
 //!   the rear phase is beta, not a wheelbase delay, so `v` and `wheelbase`

@@ -5,7 +5,7 @@ use sim_base::{check, ParamError};
 /// Which profile the road generates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
-    /// Paper Eq. 10 / SPEC 1.4: h sq(2 pi f t + psi_j), in time.
+    /// Paper Eq. 10 / MODEL.md §4: h sq(2 pi f t + psi_j), in time.
     SquareWave,
     /// A smooth 1 - cos bump in distance.
     Bump,
@@ -26,7 +26,7 @@ pub enum BumpSide {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadParams {
     pub kind: Kind,
-    // --- square wave (SPEC 1.4) ---
+    // --- square wave (MODEL.md §4) ---
     /// `road_h`: amplitude h \[m\]
     pub h: f64,
     /// `road_f`: frequency f \[Hz\]
