@@ -2,6 +2,7 @@
 //! dense output so that a step ends on them, located inside a step that
 //! crossed one, and the sizes of the steps next to them.
 
+use super::events::{Ahead, Extrapolation};
 use super::*;
 
 /// What the run keeps of the damper reversals between steps.
@@ -174,6 +175,14 @@ impl Sim {
             (du_1[j], slope_1[j]) = quartic(&cj, 1.0);
             du_end[j] = quartic(&cj, s_end).0;
         }
+        let ex = Extrapolation {
+            t_old,
+            h_old,
+            t,
+            reach,
+            s_end,
+            sliver,
+        };
         let mut best: Option<(f64, bool)> = None;
         for j in 0..4 {
             if self.reversals.du.skip[j] {
@@ -185,28 +194,16 @@ impl Sim {
                 now[j] = now[j - 1];
                 continue;
             }
-            let (du, slope) = (du_1[j], slope_1[j]);
-            // the Newton distance in t
-            let dt = -du / slope * h_old;
-            if (0.0..=sliver).contains(&dt) {
-                now[j] = true;
-                continue;
-            }
-            let t_root = if dt > 0.0 && dt < 0.01 * h_old && dt <= reach {
-                t + dt
-            } else {
-                if (du_end[j] >= 0.0) == self.reversals.du.sign[j] {
+            let sign = self.reversals.du.sign[j];
+            let t_root = match ex.root_ahead(&corner(j), (du_1[j], slope_1[j]), du_end[j], sign) {
+                Ahead::On => {
+                    now[j] = true;
                     continue;
                 }
-                // the root of an extrapolation, to 1e-5 of the last step (a
-                // thousandth of the 1 % of a step within which a landing counts
-                // as on the kink, see `on_reversal`): finer costs Newton
-                // iterations and changes the statistics only by round-off
-                let s_tol = (4.0 * f64::EPSILON * (t + reach).abs().max(1.0) / h_old).max(1e-5);
-                let cj = corner(j);
-                let g = |s| quartic(&cj, s);
-                t_old + newton_root(g, 1.0, s_end, !self.reversals.du.sign[j], s_tol) * h_old
+                Ahead::Clear => continue,
+                Ahead::At(t_root) => t_root,
             };
+            let slope = slope_1[j];
             let strength = self.car.reversal_strength(j, slope / h_old);
             let h_last = kink_step(KINK_END, strength, tol, x[Z_U + j + VEL]);
             let aim = if t_root - t > 1.5 * h_last {
