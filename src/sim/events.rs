@@ -232,7 +232,10 @@ mod tests {
         match predict(&c, &ex(6.0)) {
             Ahead::At(t) => {
                 let err = (t - want).abs();
-                assert!(err < bound && err > 0.0, "{t} vs {want}: {err:e} >= {bound:e}");
+                assert!(
+                    err < bound && err > 0.0,
+                    "{t} vs {want}: {err:e} >= {bound:e}"
+                );
             }
             other => panic!("{other:?}"),
         }

@@ -1,15 +1,19 @@
 //! Numerical integration, independent of the car and of FMI: an adaptive
 //! Dormand-Prince 5(4) method with dense output, and classical fixed-step RK4.
 
+mod controller;
 mod dopri5;
 mod rk4;
 mod roots;
+mod tableau;
 #[cfg(test)]
 mod tests;
 
-pub use dopri5::{pow_approx, Dopri5, Step, StepEnd, ERROR_WEIGHTS, NODES, WEIGHTS};
+pub use controller::pow_approx;
+pub use dopri5::{Dopri5, Step, StepEnd};
 pub use rk4::rk4_step;
 pub use roots::{newton_root, quadratic_roots, quartic};
+pub use tableau::{ERROR_WEIGHTS, NODES, WEIGHTS};
 
 /// A right-hand side y' = f(t, y).
 pub trait Rhs<const N: usize> {
