@@ -1,5 +1,5 @@
 """Prints the README's variable table from modelDescription.xml (the FMU's
-own interface, generated from src/vars.rs):
+own interface, generated from src/fmi/table.rs):
 
     cargo xtask md > /tmp/md.xml && .venv/bin/python tools/readme_table.py /tmp/md.xml
 
