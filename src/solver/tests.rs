@@ -3,7 +3,7 @@
 //! Every expected value comes from the problem's exact solution (or exact
 //! roots), never from the code under test.
 
-use super::{quartic, Counters, Dopri5, Rhs, StepEnd};
+use super::{newton_root, quadratic_roots, quartic, Counters, Dopri5, Rhs, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
 use std::cell::Cell;
 
@@ -594,5 +594,176 @@ fn dopri5_set_component_moves_the_state_and_keeps_the_last_dense_output() {
         err < 1e-9,
         "y(0.2) = {}, exact {exact}: error {err:e}",
         ode.y()[0]
+    );
+}
+
+/// (s - 0.3)(s + 2)(s^2 + 1) = s^4 + 1.7 s^3 + 0.4 s^2 + 1.7 s - 0.6.
+const QUARTIC: [f64; 5] = [-0.6, 1.7, 0.4, 1.7, 1.0];
+
+#[test]
+fn quartic_value_and_slope_agree_with_direct_evaluation() {
+    let c = [0.7, -1.3, 2.1, -0.4, 3.3];
+    for k in -20..=20 {
+        let s = k as f64 / 8.0;
+        let value: f64 = (0..5).map(|j| c[j] * s.powi(j as i32)).sum();
+        let slope: f64 = (1..5).map(|j| j as f64 * c[j] * s.powi(j as i32 - 1)).sum();
+        let scale: f64 = (0..5).map(|j| (c[j] * s.powi(j as i32)).abs()).sum();
+        let (v, d) = quartic(&c, s);
+        assert!(
+            (v - value).abs() <= 1e-14 * scale.max(1.0),
+            "s = {s}: value {v:e}, direct {value:e}"
+        );
+        assert!(
+            (d - slope).abs() <= 1e-14 * scale.max(1.0) * 4.0,
+            "s = {s}: slope {d:e}, direct {slope:e}"
+        );
+    }
+    // and the factored quartic vanishes at its roots
+    for root in [0.3, -2.0] {
+        let (v, _) = quartic(&QUARTIC, root);
+        assert!(v.abs() < 1e-14, "p({root}) = {v:e}");
+    }
+}
+
+#[test]
+fn newton_root_finds_a_simple_root_rising_or_falling() {
+    let p = |s: f64| quartic(&QUARTIC, s);
+    let neg = |s: f64| {
+        let (v, d) = quartic(&QUARTIC, s);
+        (-v, -d)
+    };
+    let rising = newton_root(p, 0.0, 1.0, true, 1e-14);
+    assert!((rising - 0.3).abs() < 1e-14, "rising root {rising}");
+    let falling = newton_root(neg, 0.0, 1.0, false, 1e-14);
+    assert!((falling - 0.3).abs() < 1e-14, "falling root {falling}");
+    // the other root, -2, in a bracket of its own: falling there
+    let other = newton_root(p, -3.0, -1.0, false, 1e-14);
+    assert!((other + 2.0).abs() < 1e-14, "root {other}");
+    // the wrong direction is no sign change of the kind asked: an endpoint
+    let wrong = newton_root(p, 0.0, 1.0, false, 1e-14);
+    assert!(wrong == 0.0 || wrong == 1.0, "wrong direction gave {wrong}");
+}
+
+/// `newton_root` on `c` over [0, 1] (rising) at each tolerance: the root
+/// found, its error against `root` and the evaluations it took.
+fn newton_errors(c: [f64; 5], root: f64) -> Vec<(f64, f64, f64, u32)> {
+    [1e-2, 1e-4, 1e-6, 1e-9, 1e-12, 1e-15]
+        .into_iter()
+        .map(|tol| {
+            let calls = Cell::new(0);
+            let g = |s| {
+                calls.set(calls.get() + 1);
+                quartic(&c, s)
+            };
+            let s = newton_root(g, 0.0, 1.0, true, tol);
+            (tol, s, (s - root).abs(), calls.get())
+        })
+        .collect()
+}
+
+#[test]
+fn newton_root_honours_its_tolerance_on_a_well_scaled_root() {
+    for (tol, s, err, calls) in newton_errors(QUARTIC, 0.3) {
+        assert!(
+            err <= tol.max(4.0 * f64::EPSILON),
+            "tol {tol:e}: root {s}, error {err:e} after {calls} evaluations"
+        );
+        assert!(calls <= 10, "tol {tol:e}: {calls} evaluations");
+    }
+}
+
+/// Fails: with a flat start (s^3 - 1e-6, root 0.01, slope 0 at s = 0) the
+/// Newton steps leave the bracket and regula falsi creeps by ~1e-6 per
+/// iteration from the fixed end b = 1. At s_tol 1e-9 the 100 iterations
+/// run out and `newton_root` returns 1.0e-4 (error 9.9e-3); at s_tol 1e-4
+/// it stops after 3 evaluations at 2e-6, a regula-falsi step shorter than
+/// s_tol taken as convergence though the bracket is still [1e-6, 1].
+#[test]
+#[ignore = "bug: newton_root stagnates (regula falsi) on a flat start and misses the root by 1e-2"]
+fn newton_root_honours_its_tolerance_on_a_flat_start() {
+    for (c, root) in [
+        ([-1e-6, 0.0, 0.0, 1.0, 0.0], 1e-2),
+        ([-1e-9, 0.0, 0.0, 1.0, 0.0], 1e-3),
+        ([-0.152f64.powi(4), 0.0, 0.0, 0.0, 1.0], 0.152),
+    ] {
+        for (tol, s, err, calls) in newton_errors(c, root) {
+            assert!(
+                err <= tol.max(4.0 * f64::EPSILON),
+                "{c:?}, tol {tol:e}: root {s:e} for {root}, error {err:e} after {calls} evaluations"
+            );
+        }
+    }
+}
+
+#[test]
+fn newton_root_finds_both_roots_of_a_near_double_root() {
+    // (s - 0.5)^2 - 1e-12: roots 0.5 -+ 1e-6, slope 2e-6 there
+    let g = |s: f64| quartic(&[0.25 - 1e-12, -1.0, 1.0, 0.0, 0.0], s);
+    let low = newton_root(g, 0.0, 0.5, false, 1e-15);
+    let high = newton_root(g, 0.5, 1.0, true, 1e-15);
+    // round-off of g near 0.5 is ~3e-17, over the slope 2e-6: ~2e-11
+    assert!((low - (0.5 - 1e-6)).abs() < 1e-10, "falling root {low:.15}");
+    assert!(
+        (high - (0.5 + 1e-6)).abs() < 1e-10,
+        "rising root {high:.15}"
+    );
+}
+
+#[test]
+fn newton_root_returns_an_endpoint_on_a_near_miss() {
+    // (s - 0.5)^2 + 1e-12: tangent-like, no real root, no sign change
+    let g = |s: f64| quartic(&[0.25 + 1e-12, -1.0, 1.0, 0.0, 0.0], s);
+    // g > 0 at both ends: rising finds g(a) >= 0 and returns a; falling,
+    // seeing -g < 0 at both ends, returns b
+    let rising = newton_root(g, 0.0, 1.0, true, 1e-12);
+    let falling = newton_root(g, 0.0, 1.0, false, 1e-12);
+    assert_eq!(rising, 0.0, "rising near miss returned {rising}");
+    assert_eq!(falling, 1.0, "falling near miss returned {falling}");
+}
+
+/// The roots, sorted.
+fn sorted(mut r: Vec<f64>) -> Vec<f64> {
+    r.sort_by(f64::total_cmp);
+    r
+}
+
+#[test]
+fn quadratic_roots_are_accurate_even_with_cancellation() {
+    // well conditioned: 2 (s - 1)(s + 3)
+    let r = sorted(quadratic_roots(2.0, 4.0, -6.0));
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert!(
+        (r[0] + 3.0).abs() < 1e-15 && (r[1] - 1.0).abs() < 1e-15,
+        "{r:?}"
+    );
+    // b^2 >> 4ac: (s - 1e-9)(s - 1e9), where the textbook formula loses
+    // the small root entirely
+    for (small, big) in [(1e-9, 1e9), (-3e-7, 5e6), (2e-12, -7e4)] {
+        let r = sorted(quadratic_roots(1.0, -(small + big), small * big));
+        assert_eq!(r.len(), 2, "{r:?}");
+        let (lo, hi) = if small < big {
+            (small, big)
+        } else {
+            (big, small)
+        };
+        for (got, want) in [(r[0], lo), (r[1], hi)] {
+            let rel = (got / want - 1.0).abs();
+            assert!(
+                rel < 1e-14,
+                "root {got:e} vs {want:e}: relative error {rel:e}"
+            );
+        }
+    }
+    // a = 0: the linear root of 4 s - 2
+    assert_eq!(quadratic_roots(0.0, 4.0, -2.0), vec![0.5]);
+    // a = b = 0: no root
+    assert!(quadratic_roots(0.0, 0.0, 1.0).is_empty());
+    // no real roots: s^2 + s + 1
+    assert!(quadratic_roots(1.0, 1.0, 1.0).is_empty());
+    // a double root: (s - 1.5)^2
+    let r = quadratic_roots(1.0, -3.0, 2.25);
+    assert!(
+        !r.is_empty() && r.iter().all(|&x| (x - 1.5).abs() < 1e-15),
+        "double root {r:?}"
     );
 }
