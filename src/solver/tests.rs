@@ -3,7 +3,7 @@
 //! Every expected value comes from the problem's exact solution (or exact
 //! roots), never from the code under test.
 
-use super::{newton_root, quadratic_roots, quartic, Counters, Dopri5, Rhs, StepEnd};
+use super::{newton_root, quadratic_roots, quartic, rk4_step, Counters, Dopri5, Rhs, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
 use std::cell::Cell;
 
@@ -766,4 +766,33 @@ fn quadratic_roots_are_accurate_even_with_cancellation() {
         !r.is_empty() && r.iter().all(|&x| (x - 1.5).abs() < 1e-15),
         "double root {r:?}"
     );
+}
+
+/// Global error at t = 2 of the oscillator (w = 1) with `n` RK4 steps.
+fn rk4_global_error(n: usize) -> (f64, u64) {
+    let sys = Oscillator { w: 1.0 };
+    let (mut t, mut y, mut nfev) = (0.0, [1.0, 0.0], 0);
+    let h = 2.0 / n as f64;
+    for _ in 0..n {
+        y = rk4_step(&sys, t, &y, h, &mut nfev);
+        t += h;
+    }
+    let exact = sys.exact(2.0);
+    ((y[0] - exact[0]).hypot(y[1] - exact[1]), nfev)
+}
+
+#[test]
+fn rk4_error_falls_16_fold_when_the_step_halves() {
+    let runs = [10, 20, 40, 80].map(rk4_global_error);
+    for (n, (_, nfev)) in [10, 20, 40, 80].iter().zip(runs) {
+        assert_eq!(nfev, 4 * n, "{n} steps counted {nfev} evaluations");
+    }
+    let errors = runs.map(|r| r.0);
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (15.0..17.0).contains(&ratio),
+            "RK4 error ratio {ratio:.2} on halving the step, not near 2^4 = 16 (errors {errors:?})"
+        );
+    }
 }
