@@ -475,6 +475,21 @@ mod tests {
         assert!(c_new.nfev > c_free.nfev + 1000, "{c_new:?} vs {c_free:?}");
     }
 
+    /// A start a hair away from rest (within the tolerance of 0) runs: the
+    /// first step no longer falls below the smallest step the solver takes.
+    #[test]
+    fn a_start_within_the_tolerance_of_rest_runs() {
+        for (i, v) in [(0, 1e-10), (1, 1e-10), (7, -1e-12), (3, 1e-9)] {
+            let mut cfg = Config::default();
+            cfg.x0[i] = v;
+            let mut sim = Sim::new(cfg);
+            sim.start(0.0).unwrap();
+            sim.advance(0.5)
+                .unwrap_or_else(|e| panic!("x0[{i}] = {v:e}: {e}"));
+            assert!(sim.counters().accepted > 10, "x0[{i}] = {v:e}");
+        }
+    }
+
     /// With the square-wave road, the road inputs are not used: setting
     /// them, even to a new value at every step, changes neither the run nor
     /// its cost.

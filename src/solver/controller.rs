@@ -13,6 +13,10 @@ pub(super) const LOG2_1E_4: f64 = -13.287_712_379_549_449;
 /// Smallest step relative to |t| before the solver gives up.
 pub(super) const H_MIN_REL: f64 = 1e-12;
 
+/// The smallest first step, in smallest steps: the controller grows a
+/// step tenfold per accepted step, so a start this low costs a few steps.
+pub(super) const INITIAL_H_FLOOR: f64 = 100.0;
+
 /// x^p for finite x > 0 and |p| <= 1, to about 2e-5 relative: the
 /// step-size controller's factors need no more (they are heuristics with a
 /// safety factor of 0.9), and the library `powf`, or a series accurate to

@@ -243,11 +243,14 @@ impl<const N: usize> Dopri5<N> {
             });
         }
         self.ensure_f(sys);
+        let h_min = H_MIN_REL * self.t.abs().max(1.0);
         if self.h <= 0.0 || !self.h.is_finite() {
-            self.h = self.initial_h(sys, span);
+            // HINIT scales its guess by |y| / |f|, which a state within the
+            // tolerance of 0 makes vanish: start above the smallest step
+            // then, and let the controller grow it
+            self.h = self.initial_h(sys, span).max(INITIAL_H_FLOOR * h_min);
         }
         let h_proposal = self.h;
-        let h_min = H_MIN_REL * self.t.abs().max(1.0);
         loop {
             // land on the limit when the step would reach it or leave a sliver
             let mut h = self.h;
