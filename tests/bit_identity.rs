@@ -6,6 +6,9 @@
 //!
 //! Regenerate only for a deliberate change of results, and say why in the
 //! commit: `FULLCAR_BLESS=1 cargo test --release --test bit_identity`.
+//! To measure such a change, `FULLCAR_DUMP=DIR` writes every sampled value
+//! of each scenario to `DIR/<scenario>.f64` (little-endian) before and
+//! after, and `tools/compare_dumps.py OLD NEW` gives the largest difference.
 
 mod common;
 
@@ -66,6 +69,8 @@ struct Trace {
     points: u64,
     last: Vec<f64>,
     counters: Vec<i32>,
+    /// every value sampled, when FULLCAR_DUMP is set
+    dump: Option<Vec<u8>>,
 }
 
 impl Trace {
@@ -75,6 +80,7 @@ impl Trace {
             points: 0,
             last: vec![],
             counters: vec![],
+            dump: std::env::var_os("FULLCAR_DUMP").map(|_| Vec::new()),
         }
     }
 
@@ -95,6 +101,11 @@ impl Trace {
         ok(fmu, s, "fmi2GetInteger(counters)");
         for x in &v {
             self.eat(x.to_bits());
+        }
+        if let Some(d) = &mut self.dump {
+            for x in v.iter().copied().chain(c.iter().map(|&k| k as f64)) {
+                d.extend_from_slice(&x.to_le_bytes());
+            }
         }
         for &k in &c {
             self.eat(k as u64);
@@ -445,7 +456,16 @@ fn outputs_are_bit_identical_to_the_golden_file() {
     let lines: Vec<(&str, String)> = std::thread::scope(|s| {
         let handles: Vec<_> = scenarios()
             .into_iter()
-            .map(|sc| s.spawn(move || (sc.name, run(&sc).line(sc.name))))
+            .map(|sc| {
+                s.spawn(move || {
+                    let tr = run(&sc);
+                    if let (Some(dir), Some(d)) = (std::env::var_os("FULLCAR_DUMP"), &tr.dump) {
+                        let path = std::path::Path::new(&dir).join(format!("{}.f64", sc.name));
+                        std::fs::write(path, d).expect("write the dump");
+                    }
+                    (sc.name, tr.line(sc.name))
+                })
+            })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
