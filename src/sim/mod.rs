@@ -289,15 +289,9 @@ impl Sim {
         t
     }
 
-    /// Integrates to `t_end` and makes it the current time.
-    ///
-    /// With the square-wave road and inputs that did not just change, the
-    /// solver takes its own steps (stopping only on road edges, the window
-    /// start and damper reversals) and a communication point inside a step is
-    /// read from the dense output: a master's 1 ms grid then costs no extra
-    /// steps. Otherwise the solver lands on `t_end`. Statistics are taken
-    /// exactly up to `t_end` either way: up to the last step boundary here,
-    /// the rest when they are read ([`Sim::stats`]).
+    /// Integrates to `t_end` and makes it the current time. With look-ahead
+    /// (square-wave road, unchanged inputs) a point inside a solver step is
+    /// read from its dense output; otherwise the solver lands on `t_end`.
     #[inline]
     pub fn advance(&mut self, t_end: f64) -> Result<(), SimError> {
         if t_end <= self.now.t {

@@ -1,6 +1,23 @@
-//! Damper reversals (roots of u-dot_j): predicted from the last step's
-//! dense output so that a step ends on them, located inside a step that
-//! crossed one, and the sizes of the steps next to them.
+//! Damper reversals (roots of u-dot_j) as state events: predicted from the
+//! last step's dense output so that a step ends on them, located inside a
+//! step that crossed one, and the sizes of the steps next to them.
+//!
+//! Before each step, [`Sim::predict_reversal`] looks for a root of each
+//! corner's u-dot_j ahead: the Newton distance -u-dot_j / u-ddot_j when it
+//! is short, else the root of the last step's dense output extrapolated over
+//! [`SEARCH_AHEAD`] proposed steps (at most [`MAX_EXTRAPOLATION`] last
+//! steps). The step then ends on the kink when the kink is within the last
+//! step allowed before it ([`kink_step`]), else where the approach gap
+//! begins ([`approach_gap`]), so that the error the kink adds does not get
+//! the step rejected. Nothing is predicted when the right-hand side has
+//! changed since the last step (an edge, new inputs, a restart).
+//!
+//! A step that ends within a hundredth of a step before a kink is on it
+//! ([`Sim::on_reversal`]); the step off it is sized by the law of a step
+//! that starts `miss` before the kink: its first stage sees the square-root
+//! term on the wrong side, weighted by b_1 H ([`kink_step_missed`]).
+//! A step that crossed a kink after all is undone and redone to end on the
+//! root that [`Sim::reversal_in`] finds on its dense output.
 
 use super::events::{Ahead, Extrapolation};
 use super::*;
@@ -53,20 +70,14 @@ impl Reversals {
     }
 }
 
-/// How far, in steps, the dense output of the last step is extrapolated to
-/// predict a damper reversal. Six, not fewer: the first step after a
-/// reversal is short (see [`kink_step`]), and when the other axle reverses
-/// a few tenths of a millisecond later (as it does on the default road),
-/// a shorter look misses it and the next step is thrown away across it.
+/// How far, in last steps, the dense output is extrapolated. Six: the step
+/// after a reversal is short, and the other axle's reversal a few tenths of
+/// a millisecond later (default road) must be seen from it.
 pub(super) const MAX_EXTRAPOLATION: f64 = 6.0;
 
-/// How far past the proposed step, relative to it, a reversal is looked
-/// for: a step that would end within the approach gap before a kink is cut
-/// to end where the gap starts, instead of ending close to the kink and
-/// being rejected by the error the kink adds to it. The gap of
-/// [`approach_gap`] is at most the largest rho of [`APPROACH_RHO`] times a
-/// step; where the last step before the kink is longer than that (a weak
-/// kink), a kink farther out goes unseen until the next step.
+/// How far past the proposed step, in proposed steps, a reversal is looked
+/// for: as far as the largest approach gap ([`APPROACH_RHO`]), so that a
+/// step that would end inside the gap is cut to where it begins.
 pub(super) const SEARCH_AHEAD: f64 = 1.0 + APPROACH_RHO[APPROACH_RHO.len() - 1];
 
 /// State components that u-dot_j needs (MODEL.md §1): the body angles (for
@@ -121,16 +132,9 @@ impl Sim {
         du
     }
 
-    /// Damper reversals ahead, so that a step ends on one instead of
-    /// crossing it (a step across a kink is thrown away and redone). From
-    /// the current state, the Newton distance -u-dot_j / u-ddot_j when it is
-    /// short; otherwise the root of the last step's dense output extrapolated
-    /// over [`SEARCH_AHEAD`] times the next `h` (not past `limit`). Returns
-    /// the time to aim the step at, with `true` if that is the reversal
-    /// itself (an earlier point when the kink is farther than the last step
-    /// before it may be, see [`kink_step`]), and the corners already on a
-    /// reversal (within round-off). Nothing when the right-hand side changed
-    /// since that step (edge, new inputs, restart).
+    /// Where the next step of proposed size `h` (not past `limit`) should
+    /// end: the time to aim at, `true` if that is the kink itself (see the
+    /// module doc), and the corners already on a reversal.
     pub(super) fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
         let mut now = [false; 4];
         let (t_old, h_old) = self.stepper.last_step();
@@ -238,15 +242,9 @@ impl Sim {
             && corner(j) == corner(i)
     }
 
-    /// The corners (of those not on a reversal already) whose reversal lies
-    /// just ahead of the current point (the Newton distance dt = -u-dot /
-    /// u-ddot from the state, within a hundredth of the step that would
-    /// follow; or behind it by round-off), the size of that step, and the
-    /// time of the kink. The step is at most `h`, and no more than the
-    /// first step after a kink may be (see [`kink_step`]), less the cost
-    /// of starting dt before the kink: its first stage sees the square-root
-    /// term c sqrt(dt) (c: the term's strength) on the wrong side, weighted
-    /// by b1 h, which adds b1 c sqrt(dt) h to the error.
+    /// The corners whose reversal lies within a hundredth of the next step
+    /// ahead (or round-off behind), that step's size (at most `h`; see
+    /// [`kink_step_missed`]) and the kink's time.
     pub(super) fn on_reversal(&self, h: f64) -> ([bool; 4], f64, f64) {
         let mut on = [false; 4];
         let t = self.stepper.t();

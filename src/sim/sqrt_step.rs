@@ -1,5 +1,11 @@
 //! Steps across a damper reversal in r = sqrt|t - t*| (the experimental
 //! `sqrt_substitution`), where the solution is smooth again.
+//!
+//! On both sides of a reversal t* the square-root term makes the solution a
+//! series in |t - t*|^(1/2), so the steps next to t* are taken in r, with
+//! t = t* - (sigma0 - r)^2 before it and t = t* + r^2 after it ([`Warp`]).
+//! The root is refined by Newton on u-dot_j until the kink sits where the
+//! map puts it; the steps stay in r for [`POST_SPAN`] tentative steps.
 
 use super::*;
 
@@ -7,13 +13,8 @@ use super::*;
 pub(super) const POST_SPAN: f64 = 3.0;
 
 impl Sim {
-    /// Integrates across a damper reversal at about `t_root` without losing
-    /// order: on both sides the square-root term makes the solution a series
-    /// in |t - t*|^(1/2), so the steps next to t* are taken in r with
-    /// t = t* - (sigma0 - r)^2 before and t = t* + r^2 after, where it is
-    /// smooth. The root is refined by Newton on u-dot_j until the kink sits
-    /// where the map puts it. Returns the corners that sit on a reversal at
-    /// the end (no sign test for them until the next step ends).
+    /// Integrates across a reversal at about `t_root` in r (module doc);
+    /// returns the corners that sit on a reversal at the end.
     pub(super) fn cross_reversal(
         &mut self,
         t_root: f64,
