@@ -2,20 +2,15 @@
 """Paper sweep tool for the FullCar FMU: FMPy + Dask sweeps, figures 2-11,
 report.md, benchmark.  `sweep.py --help`; see examples/paper/README.md.
 
-From the repo root (after `cargo xtask bundle`):
+From the repo root (after `tools/setup_venv.sh`, which installs the
+package `paper_sweep`, and `cargo xtask bundle`):
     .venv/bin/python examples/paper/sweep.py paper     # sweep + figures + report -> out/paper/
     .venv/bin/python examples/paper/sweep.py bench     # time the full 6845-run sweep
 """
 
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from paper_sweep.cli import main  # noqa: E402
+from paper_sweep.cli import main
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt:
-        sys.exit(130)
+    sys.exit(main())

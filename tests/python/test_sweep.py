@@ -8,7 +8,7 @@ short by an interruption.  An existing cluster given by --scheduler is used
 as it is.  Figures and report are made from a small grid.
 
 Needs target/fmu/FullCar.fmu (conftest.fmu_path) and the venv of
-tools/requirements.txt (dask[distributed], tqdm).
+tools/setup_venv.sh (dask[distributed], tqdm, the package paper_sweep).
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SWEEP = REPO / "examples" / "paper" / "sweep.py"
-sys.path.insert(0, str(SWEEP.parent))
 
-from paper_sweep import STATS  # noqa: E402
-from paper_sweep.store import ConfigMismatch, Store, read_rows  # noqa: E402
+# installed into the venv by tools/setup_venv.sh (pip install -e examples/paper)
+from paper_sweep import STATS
+from paper_sweep.store import ConfigMismatch, Store, read_rows
 
 POINTS = [(s, a, b) for s in (0.0, 2.0) for a in (0.0, 90.0) for b in (180.0,)]
 

@@ -11,7 +11,16 @@ from pathlib import Path
 from . import STATS
 from . import engine as E
 
-ROOT = Path(__file__).resolve().parents[3]
+
+
+def _root():
+    """The checkout the package is installed from (editable install, see
+    tools/setup_venv.sh), else the current folder."""
+    here = Path(__file__).resolve().parents[3]
+    return here if (here / "examples" / "paper" / "pyproject.toml").is_file() else Path.cwd()
+
+
+ROOT = _root()
 DEFAULT_FMU = ROOT / "target" / "fmu" / "FullCar.fmu"
 DEFAULT_OUT = ROOT / "out" / "paper"
 
@@ -300,6 +309,9 @@ def cmd_cost(args):
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
-     "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args)
+    try:
+        {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
+         "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args)
+    except KeyboardInterrupt:
+        return 130
     return 0
