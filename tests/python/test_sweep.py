@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -25,6 +26,7 @@ SWEEP = REPO / "examples" / "paper" / "sweep.py"
 
 # installed into the venv by tools/setup_venv.sh (pip install -e examples/paper)
 from paper_sweep import STATS
+from paper_sweep.config import SweepConfig
 from paper_sweep.store import ConfigMismatch, Store, read_rows
 
 POINTS = [(s, a, b) for s in (0.0, 2.0) for a in (0.0, 90.0) for b in (180.0,)]
@@ -113,14 +115,14 @@ def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):
 
 
 def test_other_configuration_is_refused(tmp_path):
-    cfg = {"tolerance": 1e-6, "stop_time": 20.0, "overrides": {}, "stats": STATS, "fmu_sha256": "x"}
+    cfg = SweepConfig(tolerance=1e-6, stop_time=20.0, stats=STATS, fmu_sha256="x")
     st = Store(tmp_path, cfg)
     st.append([{"sigma": 0.0, "alpha": 0.0, "beta": 0.0, **{n: 1.0 for n in STATS},
                 "status": "ok", "message": ""}])
     st.close()
     with pytest.raises(ConfigMismatch, match="tolerance"):
-        Store(tmp_path, dict(cfg, tolerance=1e-8))
-    Store(tmp_path, dict(cfg, tolerance=1e-8), fresh=True).close()
+        Store(tmp_path, replace(cfg, tolerance=1e-8))
+    Store(tmp_path, replace(cfg, tolerance=1e-8), fresh=True).close()
     assert read_rows(tmp_path / "results.csv") == []
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from . import STATS
 from . import engine as E
+from .config import Execution, Mode, SweepConfig
 
 
 
@@ -158,18 +159,21 @@ def _check_overrides(fmu, overrides, stats=()):
             sys.exit(f"error: --stats {n}: not a Real output of the FMU")
 
 
-def _cfg(args, stats):
-    return {"tolerance": float(args.tolerance), "stop_time": float(args.stop_time),
-            "overrides": dict(args.overrides), "stats": list(stats)}
+def _config(args, stats, mode=Mode.STATS):
+    return SweepConfig(tolerance=args.tolerance, stop_time=args.stop_time,
+                       overrides=dict(args.overrides), stats=stats, mode=mode)
 
 
-def _run(args, points, stats, label, out=None, extra=None):
+def _execution(args, fresh=None):
+    return Execution(scheduler=args.scheduler, workers=args.workers, chunk=args.chunk,
+                     serial=args.serial, fresh=args.fresh if fresh is None else fresh,
+                     quiet=args.quiet)
+
+
+def _run(args, points, cfg: SweepConfig, label, out=None):
     _check_fmu(args.fmu)
-    _check_overrides(args.fmu, dict(args.overrides), stats if not extra else ())
-    cfg = dict(_cfg(args, stats), **(extra or {}))
-    s = E.run_points(points, cfg, out or args.out, args.fmu, scheduler=args.scheduler,
-                     workers=args.workers, chunk=args.chunk, fresh=args.fresh,
-                     serial=args.serial, quiet=args.quiet, label=label)
+    _check_overrides(args.fmu, cfg.overrides, cfg.stats if cfg.mode is Mode.STATS else ())
+    s = E.run_points(points, cfg, out or args.out, args.fmu, _execution(args), label=label)
     _print_summary(s)
     return s
 
@@ -214,21 +218,20 @@ def settle_points():
 def cmd_run(args):
     alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
     betas = args.beta if args.beta is not None else E.angles(args.beta_step)
-    _run(args, E.grid(args.sigma, alphas, betas), args.stats, "run")
+    _run(args, E.grid(args.sigma, alphas, betas), _config(args, args.stats), "run")
 
 
 def cmd_paper(args):
     main, lines = paper_points()
-    _run(args, main + lines, STATS, "paper")
+    _run(args, main + lines, _config(args, STATS), "paper")
     out = Path(args.out)
     from .worker import CONTACT
-    _run(args, contact_points(), CONTACT, "contact", out=out / "contact",
-         extra={"mode": "contact", "sample": 1e-3})
-    settle = argparse.Namespace(**vars(args))
-    settle.stop_time = SETTLE_STOP
-    settle.overrides = [(k, v) for k, v in args.overrides if k != "stats_t_start"] + \
-        [("stats_t_start", SETTLE_T_START)]
-    _run(settle, settle_points(), STATS, "settle", out=out / "settle")
+    _run(args, contact_points(), _config(args, CONTACT, Mode.CONTACT), "contact",
+         out=out / "contact")
+    settle = SweepConfig(tolerance=args.tolerance, stop_time=SETTLE_STOP,
+                         overrides={**{k: v for k, v in args.overrides if k != "stats_t_start"},
+                                    "stats_t_start": SETTLE_T_START}, stats=STATS)
+    _run(args, settle_points(), settle, "settle", out=out / "settle")
     from . import figures
     for p in figures.make_all(out):
         print(f"figure: {p}")
@@ -254,9 +257,8 @@ def cmd_bench(args):
     _check_fmu(args.fmu)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
     t0 = time.perf_counter()
-    s = E.run_points(main, _cfg(args, STATS), args.out, args.fmu, scheduler=args.scheduler,
-                     workers=args.workers, chunk=args.chunk, fresh=True, serial=args.serial,
-                     quiet=args.quiet, label="bench")
+    s = E.run_points(main, _config(args, STATS), args.out, args.fmu,
+                     _execution(args, fresh=True), label="bench")
     wall = time.perf_counter() - t0
     n = s["run"]
     w = s["workers"]

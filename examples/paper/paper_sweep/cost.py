@@ -12,6 +12,7 @@ from pathlib import Path
 from . import STATS
 from . import engine as E
 from . import worker as W
+from .config import SweepConfig
 
 
 def sample_points(n, seed=1):
@@ -28,7 +29,7 @@ def measure(fmu, tolerances, n_points, stop_time=20.0, ref_tol=None):
     out = {"points": len(pts), "stop_time": stop_time, "fmu_sha256": sha, "runs": []}
 
     def sweep(tol):
-        cfg = {"tolerance": tol, "stop_time": stop_time, "overrides": {}, "stats": STATS}
+        cfg = SweepConfig(tolerance=tol, stop_time=stop_time, stats=STATS)
         runner.run(cfg, *pts[0])            # warm-up (page faults, caches)
         vals, ms, cpu, nfev = [], [], [], []
         t0 = time.perf_counter()

@@ -27,9 +27,9 @@ class Results:
         folder = Path(folder)
         self.folder = folder
         self.config = load_config(folder)
-        self.rows = read_rows(folder / "results.csv", self.config["stats"])
+        self.rows = read_rows(folder / "results.csv", self.config.stats)
         self.by_key = {key(r["sigma"], r["alpha"], r["beta"]): r for r in self.rows}
-        self.stats = self.config["stats"]
+        self.stats = self.config.stats
         self._cols = {c: np.array([r[c] for r in self.rows]) for c in ("sigma", "alpha", "beta")}
         self._map_cache = {}
 

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from . import worker as W
+from .config import Execution, SweepConfig
 from .store import Store, key
 
 
@@ -79,23 +80,23 @@ class Progress:
             self.bar.close()
 
 
-def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chunk=None,
-               fresh=False, serial=False, quiet=False, label="run"):
-    """Run every point of ``points`` not already finished in ``out``.
-
-    cfg: tolerance, stop_time, overrides, stats.  Returns a summary dict
-    (points asked, skipped, run, failed, wall times, rate).
+def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Execution(),
+               label="run"):
+    """Run every point of ``points`` not already finished in ``out``, with
+    ``cfg``, where ``ex`` says.  Returns a summary dict (points asked,
+    skipped, run, failed, wall times, rate).
     """
     t_begin = time.perf_counter()
     fmu_bytes = Path(fmu_path).read_bytes()
     sha = W.fmu_digest(fmu_bytes)
-    config = dict(cfg, fmu_sha256=sha)
-    store = Store(out, config, fresh=fresh)
+    cfg = cfg.with_fmu(sha)
+    quiet, chunk = ex.quiet, ex.chunk
+    store = Store(out, cfg, fresh=ex.fresh)
     points = unique(points)
     todo = [p for p in points if key(*p) not in store.done]
     summary = {"label": label, "points": len(points), "skipped": len(points) - len(todo),
-               "run": 0, "failed": 0, "tolerance": cfg["tolerance"],
-               "stop_time": cfg["stop_time"], "overrides": cfg["overrides"],
+               "run": 0, "failed": 0, "tolerance": cfg.tolerance,
+               "stop_time": cfg.stop_time, "overrides": dict(cfg.overrides),
                "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
                "loadavg_before": _loadavg()}
     note = (f"{label}: {len(points)} points, {summary['skipped']} already in {store.path}, "
@@ -109,7 +110,7 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
             summary.pop("_fmu_cpu_ms")
             summary.update(wall_s=time.perf_counter() - t_begin, sweep_s=0.0, rate=0.0)
             return summary
-        if serial:
+        if ex.serial:
             n_workers = 1
             t_ready = time.perf_counter()
             chunk = chunk or 16
@@ -123,18 +124,18 @@ def run_points(points, cfg, out, fmu_path, *, scheduler=None, workers=None, chun
                 W.release()
         else:
             from dask.distributed import Client, LocalCluster, as_completed
-            if scheduler:
+            if ex.scheduler:
                 import cloudpickle
                 # the workers of a foreign cluster need not have this folder
                 # on their path: ship the task code by value
                 cloudpickle.register_pickle_by_value(W)
-                client = Client(scheduler, timeout="30s")
+                client = Client(ex.scheduler, timeout="30s")
                 info = client.scheduler_info(n_workers=-1) if _accepts_n_workers(client) \
                     else client.scheduler_info()
                 n_workers = sum(w.get("nthreads", 1) for w in info["workers"].values())
-                where = f"cluster {scheduler} ({len(info['workers'])} workers, {n_workers} threads)"
+                where = f"cluster {ex.scheduler} ({len(info['workers'])} workers, {n_workers} threads)"
             else:
-                n_workers = workers or default_workers()
+                n_workers = ex.workers or default_workers()
                 # the worker processes inherit an ignored SIGINT: Ctrl-C then
                 # stops only this client, which saves and shuts them down
                 main = threading.current_thread() is threading.main_thread()

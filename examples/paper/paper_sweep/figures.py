@@ -108,8 +108,8 @@ def fig2(R, path):
         ax.legend(fontsize=8)
     axes[0].set_title("Vertical chassis displacement, permanent regime")
     axes[1].set_title("Roll, permanent regime")
-    t0 = R.config["overrides"].get("stats_t_start", 10.0)
-    fig.suptitle(f"Fig. 2: chassis response vs σ (window [{t0:g}, {R.config['stop_time']:g}] s)")
+    t0 = R.config.overrides.get("stats_t_start", 10.0)
+    fig.suptitle(f"Fig. 2: chassis response vs σ (window [{t0:g}, {R.config.stop_time:g}] s)")
     fig.savefig(path)
     plt.close(fig)
     return path

@@ -370,8 +370,8 @@ def _contact_claim(C: Results):
     ok = all(n == 0 for n, _ in lost.values())
     a0 = [r for r in C.rows if abs(r["alpha"]) < 1e-9 and abs(r["beta"]) < 1e-9]
     ev = ("Ground-contact check (σ × α, β on a 45° grid, window "
-          f"[{C.config['overrides'].get('stats_t_start', 10.0):g}, {C.config['stop_time']:g}] s, "
-          f"sampled every {1e3 * C.config.get('sample', 1e-3):g} ms): points where at some instant "
+          f"[{C.config.overrides.get('stats_t_start', 10.0):g}, {C.config.stop_time:g}] s, "
+          f"sampled every {1e3 * C.config.sample:g} ms): points where at some instant "
           "no wheel is on the ground: "
           + ", ".join(f"σ = {_sig(s)}: {n}/{m}" for s, (n, m) in lost.items())
           + ". Longest time with all four wheels off: "
@@ -395,7 +395,7 @@ def _contact_claim(C: Results):
 
 def _settle_section(R: Results, S: Results):
     lines = []
-    t0 = S.config["overrides"].get("stats_t_start", 40.0)
+    t0 = S.config.overrides.get("stats_t_start", 40.0)
     rel = {st: [] for st in S.stats}
     for r in S.rows:
         base = R.by_key.get((round(r["sigma"], 9), round(r["alpha"], 9), round(r["beta"], 9)))
@@ -410,8 +410,8 @@ def _settle_section(R: Results, S: Results):
     al = S.values("alpha")
     step = f"{al[1] - al[0]:g}°" if len(al) > 1 else "one-point"
     lines.append(f"The same {n} points (σ ∈ {{{', '.join(_sig(s) for s in S.sigmas())}}}, α, β on a {step} "
-                 f"grid) were rerun for {S.config['stop_time']:g} s with the window [{t0:g}, "
-                 f"{S.config['stop_time']:g}] s. Change of each statistic against the [10, 20] s window:")
+                 f"grid) were rerun for {S.config.stop_time:g} s with the window [{t0:g}, "
+                 f"{S.config.stop_time:g}] s. Change of each statistic against the [10, 20] s window:")
     lines.append("")
     lines.append("| statistic | median change | largest change | points changing by more than 5 % |")
     lines.append("| --- | --- | --- | --- |")
@@ -427,7 +427,7 @@ def _settle_section(R: Results, S: Results):
     lines.append("Mean over these points of each statistic for σ > 0 against σ = 0, for both windows:")
     lines.append("")
     lines.append("| statistic | σ | [10, 20] s | "
-                 f"[{t0:g}, {S.config['stop_time']:g}] s |")
+                 f"[{t0:g}, {S.config.stop_time:g}] s |")
     lines.append("| --- | --- | --- | --- |")
     pts = {(round(r["alpha"], 9), round(r["beta"], 9)) for r in S.rows}
     for st in ["z_s_max", "phi_max", "z_u_max_fl", "z_u_max_rl", "a_z_s_rms"]:
@@ -534,12 +534,12 @@ def write(folder):
              f"from `{folder.name}/results.csv` ({len(R)} finished runs). Regenerate everything "
              "with `examples/paper/run_paper.sh` (see examples/paper/README.md).")
     L.append("")
-    t_on = cfg["overrides"].get("stats_t_start", 10.0)
-    L.append(f"**Set-up.** FullCar.fmu (SHA-256 `{cfg['fmu_sha256'][:16]}…`), driven by FMPy "
-             f"(`FMU2Slave`, one `fmi2DoStep` of {cfg['stop_time']:g} s per point, `fmi2Reset` between "
-             f"points) on Dask. Solver tolerance {cfg['tolerance']:g}. Paper Table 1 parameters"
-             + (f", overrides {cfg['overrides']}" if cfg["overrides"] else "")
-             + f". Statistics over the permanent-regime window [{t_on:g}, {cfg['stop_time']:g}] s, "
+    t_on = cfg.overrides.get("stats_t_start", 10.0)
+    L.append(f"**Set-up.** FullCar.fmu (SHA-256 `{cfg.fmu_sha256[:16]}…`), driven by FMPy "
+             f"(`FMU2Slave`, one `fmi2DoStep` of {cfg.stop_time:g} s per point, `fmi2Reset` between "
+             f"points) on Dask. Solver tolerance {cfg.tolerance:g}. Paper Table 1 parameters"
+             + (f", overrides {cfg.overrides}" if cfg.overrides else "")
+             + f". Statistics over the permanent-regime window [{t_on:g}, {cfg.stop_time:g}] s, "
              "computed by the FMU itself (exact maxima and RMS, not sampled). Grid: σ ∈ {"
              + ", ".join(_sig(s) for s in R.sigmas() if R.has_map(s)) + "} × α, β ∈ {0°, 10°, …, 360°}, "
              "plus σ = 0..200 % in 5 % steps at (α, β) = (0°, 180°), (90°, 180°), (180°, 180°) for fig. 2.")
@@ -594,7 +594,7 @@ def write(folder):
                  f"({b['workers']} workers); load average before the run "
                  f"{b.get('loadavg_1min_before', math.nan):.2f}. Target < 60 s: "
                  f"{'met' if b['met'] else 'missed'}."
-                 + ("" if b.get("fmu_sha256") == cfg["fmu_sha256"] else
+                 + ("" if b.get("fmu_sha256") == cfg.fmu_sha256 else
                     f" (Measured on another FMU build, `{str(b.get('fmu_sha256'))[:16]}…`.)"))
     if cost:
         for r in cost["runs"]:
@@ -609,7 +609,7 @@ def write(folder):
                 line += (f"; statistics against tolerance {r['reference_tolerance']:g}: worst "
                          f"relative error {e[worst]['max']:.1e} (`{worst}`, absolute "
                          f"{e[worst].get('max_abs', math.nan):.1e}), median {med:.1e}")
-            if cost.get("fmu_sha256") != cfg["fmu_sha256"]:
+            if cost.get("fmu_sha256") != cfg.fmu_sha256:
                 line += f" (another FMU build, `{str(cost.get('fmu_sha256'))[:16]}…`)"
             L.append(line + ".")
     L.append("")

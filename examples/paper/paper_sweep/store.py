@@ -23,6 +23,8 @@ import math
 import os
 from pathlib import Path
 
+from .config import SweepConfig
+
 TAIL = ["solver_nfev", "solver_steps", "fmu_ms", "fmu_cpu_ms", "worker", "message", "status"]
 KEYS = ["sigma", "alpha", "beta"]
 
@@ -46,18 +48,18 @@ class ConfigMismatch(RuntimeError):
 
 
 class Store:
-    def __init__(self, folder, config: dict, fresh: bool = False):
+    def __init__(self, folder, config: SweepConfig, fresh: bool = False):
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.path = self.folder / "results.csv"
         self.meta = self.folder / "sweep.json"
         self.config = config
-        self.cols = columns(config["stats"])
+        self.cols = columns(config.stats)
         if fresh:
             for p in (self.path, self.meta, self.folder / "runs.json"):
                 p.unlink(missing_ok=True)
         self._check_config()
-        self.rows = read_rows(self.path, config["stats"]) if self.path.exists() else []
+        self.rows = read_rows(self.path, config.stats) if self.path.exists() else []
         self.done = {key(r["sigma"], r["alpha"], r["beta"]) for r in self.rows}
         # rewrite the file with the finished rows only: drops a truncated last
         # line and failed points, so the appends below start on a clean line
@@ -66,15 +68,16 @@ class Store:
         self._w = csv.writer(self._fh)
 
     def _check_config(self):
+        now = self.config.to_json()
         if self.meta.exists():
             old = json.loads(self.meta.read_text())
-            diff = {k: (old.get(k), v) for k, v in self.config.items() if old.get(k) != v}
+            diff = {k: (old.get(k), v) for k, v in now.items() if old.get(k) != v}
             if diff and self.path.exists():
                 lines = "; ".join(f"{k}: {a!r} in the file, {b!r} now" for k, (a, b) in diff.items())
                 raise ConfigMismatch(
                     f"{self.path} holds results of another configuration ({lines}). "
                     f"Use another --out folder, or --fresh to discard them.")
-        self.meta.write_text(json.dumps(self.config, indent=2) + "\n")
+        self.meta.write_text(json.dumps(now, indent=2) + "\n")
 
     def _rewrite(self):
         tmp = self.path.with_suffix(".csv.tmp")
@@ -139,8 +142,8 @@ def read_rows(path, stats=None, only_ok=True):
     return list(out.values())
 
 
-def load_config(folder):
-    return json.loads((Path(folder) / "sweep.json").read_text())
+def load_config(folder) -> SweepConfig:
+    return SweepConfig.from_json(json.loads((Path(folder) / "sweep.json").read_text()))
 
 
 def load_runs(folder):

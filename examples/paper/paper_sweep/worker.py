@@ -28,6 +28,9 @@ import tempfile
 import threading
 import time
 import types
+from dataclasses import replace
+
+from .config import Mode, SweepConfig
 
 _STATE_MODULE = "_fullcar_paper_sweep_state"
 
@@ -97,12 +100,12 @@ class Runner:
         except KeyError:
             raise KeyError(f"the FMU has no variable named {name!r}") from None
 
-    def _prepare(self, cfg: dict):
-        key = (tuple(sorted(cfg["overrides"].items())), tuple(cfg["stats"]))
+    def _prepare(self, cfg: SweepConfig):
+        key = (tuple(sorted(cfg.overrides.items())), cfg.stats)
         if self._prepared and self._prepared[0] == key:
             return self._prepared[1]
         real, integer, boolean = [], [], []
-        for name, value in cfg["overrides"].items():
+        for name, value in cfg.overrides.items():
             v = self.vars.get(name)
             if v is None:
                 raise KeyError(f"--set {name}: the FMU has no variable named {name!r}")
@@ -117,20 +120,20 @@ class Runner:
             else:
                 raise ValueError(f"--set {name}: type {v.type} not supported")
         swept = [self.vr(n) for n in SWEPT]
-        stats = [self.vr(n) for n in cfg["stats"]]
+        stats = [self.vr(n) for n in cfg.stats]
         counters = [self.vr(n) for n in COUNTERS]
         prep = (real, integer, boolean, swept, stats, counters)
         self._prepared = (key, prep)
         return prep
 
-    def run(self, cfg: dict, sigma: float, alpha: float, beta: float):
+    def run(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
         """One point: (statistics, [nfev, steps], (wall s, CPU s of this thread))."""
         self.messages.clear()
         real, integer, boolean, swept, stats, counters = self._prepare(cfg)
         s = self.slave
-        t_stop = float(cfg["stop_time"])
+        t_stop = cfg.stop_time
         t0, c0 = time.perf_counter(), time.thread_time()
-        s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
+        s.setupExperiment(tolerance=cfg.tolerance, startTime=0.0, stopTime=t_stop)
         s.enterInitializationMode()
         if real:
             s.setReal([vr for vr, _ in real], [x for _, x in real])
@@ -147,14 +150,12 @@ class Runner:
         s.reset()
         return values, count, (wall, cpu)
 
-    def start_value(self, name, cfg):
-        if name in cfg["overrides"]:
-            return float(cfg["overrides"][name])
-        return float(self.vars[name].start)
+    def start_value(self, name: str, cfg: SweepConfig) -> float:
+        return cfg.start_value(name, float(self.vars[name].start))
 
-    def run_contact(self, cfg: dict, sigma: float, alpha: float, beta: float):
+    def run_contact(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
         """Ground contact over the statistics window, sampled every
-        cfg["sample"] s (default 1 ms) through fmi2DoStep.
+        cfg.sample s (default 1 ms) through fmi2DoStep.
 
         The model is written about static equilibrium (no gravity), so its tire
         force is the dynamic part; a wheel is counted off the ground when the
@@ -168,14 +169,14 @@ class Runner:
         m_s, a, b = (self.start_value(n, cfg) for n in ("m_s", "a", "b"))
         loads = [m_s * g * b / (a + b) / 2 + self.start_value("m_u_front", cfg) * g] * 2 + \
                 [m_s * g * a / (a + b) / 2 + self.start_value("m_u_rear", cfg) * g] * 2
-        real, integer, boolean, swept, _, counters = self._prepare(dict(cfg, stats=[]))
+        real, integer, boolean, swept, _, counters = self._prepare(replace(cfg, stats=()))
         vr = [self.vr(f"f_tire_{c}") for c in ("fl", "fr", "rl", "rr")]
         s = self.slave
-        t_stop = float(cfg["stop_time"])
+        t_stop = cfg.stop_time
         t_on = self.start_value("stats_t_start", cfg)
-        h = float(cfg.get("sample", 1e-3))
+        h = float(cfg.sample)
         t0, c0 = time.perf_counter(), time.thread_time()
-        s.setupExperiment(tolerance=float(cfg["tolerance"]), startTime=0.0, stopTime=t_stop)
+        s.setupExperiment(tolerance=cfg.tolerance, startTime=0.0, stopTime=t_stop)
         s.enterInitializationMode()
         if real:
             s.setReal([v for v, _ in real], [x for _, x in real])
@@ -269,13 +270,12 @@ def _drop_runner(sha: str):
         r.close()
 
 
-def run_chunk(fmu, sha: str, cfg: dict, points):
+def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
     """Run ``points`` [(sigma, alpha, beta), ...] and return one dict per point.
 
     ``fmu`` is the FMU's bytes (what the Dask client scatters to the workers)
     or a path to the .fmu; ``sha`` its SHA-256 (keys the extraction and the
-    instances).  ``cfg``: tolerance, stop_time, overrides {name: value}, stats
-    [names].  A point whose FMU call fails gets status "error" and a message;
+    instances).  A point whose FMU call fails gets status "error" and a message;
     the instance is then rebuilt for the next point.
     """
     import socket
@@ -285,11 +285,11 @@ def run_chunk(fmu, sha: str, cfg: dict, points):
         row = {"sigma": float(sigma), "alpha": float(alpha), "beta": float(beta)}
         try:
             r = _runner(fmu, sha)
-            if cfg.get("mode") == "contact":
+            if cfg.mode is Mode.CONTACT:
                 values, count, wall = r.run_contact(cfg, sigma, alpha, beta)
             else:
                 values, count, wall = r.run(cfg, sigma, alpha, beta)
-            row.update(zip(cfg["stats"], values))
+            row.update(zip(cfg.stats, values))
             row.update(zip(COUNTERS, count))
             row["fmu_ms"] = wall[0] * 1e3
             row["fmu_cpu_ms"] = wall[1] * 1e3
@@ -299,7 +299,7 @@ def run_chunk(fmu, sha: str, cfg: dict, points):
             r = _state().runners.get((sha, threading.get_ident()))
             log = " | ".join(r.messages[-3:]) if r is not None else ""
             _drop_runner(sha)
-            row.update({n: float("nan") for n in cfg["stats"]})
+            row.update({n: float("nan") for n in cfg.stats})
             row["status"] = "error"
             row["message"] = f"{type(e).__name__}: {e}" + (f" | FMU log: {log}" if log else "")
             if isinstance(e, (KeyError, ValueError)) and "--set" in str(e):
