@@ -5,12 +5,16 @@ workers execute, and it is also what the serial mode and the tests call.
 
 A worker process extracts the FMU once (into a folder keyed by the FMU's
 SHA-256), instantiates one ``fmpy.fmi2.FMU2Slave`` per thread, and between
-points only calls ``fmi2Reset``.  One point is::
+points only calls ``fmi2Reset``.  Every point starts with the same sequence
+(``Runner.start``)::
 
     setupExperiment(tolerance, 0, stop_time) -> enterInitializationMode ->
-    setReal/Integer/Boolean(sigma, road_alpha, road_beta, overrides) ->
-    exitInitializationMode -> doStep(0, stop_time) -> getReal(statistics) ->
-    reset
+    setReal/Integer/Boolean(overrides, then sigma, road_alpha, road_beta) ->
+    exitInitializationMode
+
+then ``Runner.run`` takes one doStep(0, stop_time) and reads the statistics,
+``Runner.run_contact`` steps through the window sampling the tire forces;
+both end with reset.
 
 The per-process state lives in a module object stashed in ``sys.modules``
 (not in this module's globals) so that it survives even when this module is
@@ -28,7 +32,6 @@ import tempfile
 import threading
 import time
 import types
-from dataclasses import replace
 
 from .config import Mode, SweepConfig
 
@@ -77,6 +80,27 @@ def _extracted(fmu, sha: str) -> str:
         return final
 
 
+class _Setters:
+    """The overrides of one configuration, split by FMI type: (vr, value) lists."""
+
+    def __init__(self, variables: dict, overrides: dict):
+        self.real, self.integer, self.boolean = [], [], []
+        for name, value in overrides.items():
+            v = variables.get(name)
+            if v is None:
+                raise KeyError(f"--set {name}: the FMU has no variable named {name!r}")
+            if v.causality not in ("parameter", "input"):
+                raise ValueError(f"--set {name}: {name} is a {v.causality}, not a parameter")
+            if v.type == "Real":
+                self.real.append((v.valueReference, float(value)))
+            elif v.type in ("Integer", "Enumeration"):
+                self.integer.append((v.valueReference, int(value)))
+            elif v.type == "Boolean":
+                self.boolean.append((v.valueReference, bool(value)))
+            else:
+                raise ValueError(f"--set {name}: type {v.type} not supported")
+
+
 class Runner:
     """One FMU2Slave instance, reused across points through fmi2Reset."""
 
@@ -92,7 +116,10 @@ class Runner:
         self.messages = []
         self.callbacks = _capturing_callbacks(self.messages)
         self.slave.instantiate(callbacks=self.callbacks, loggingOn=False)
-        self._prepared = None
+        self._setters = (None, None)
+        self._outputs = {}
+        self._swept = [self.vr(n) for n in SWEPT]
+        self._counters = [self.vr(n) for n in COUNTERS]
 
     def vr(self, name: str) -> int:
         try:
@@ -100,52 +127,43 @@ class Runner:
         except KeyError:
             raise KeyError(f"the FMU has no variable named {name!r}") from None
 
-    def _prepare(self, cfg: SweepConfig):
-        key = (tuple(sorted(cfg.overrides.items())), cfg.stats)
-        if self._prepared and self._prepared[0] == key:
-            return self._prepared[1]
-        real, integer, boolean = [], [], []
-        for name, value in cfg.overrides.items():
-            v = self.vars.get(name)
-            if v is None:
-                raise KeyError(f"--set {name}: the FMU has no variable named {name!r}")
-            if v.causality not in ("parameter", "input"):
-                raise ValueError(f"--set {name}: {name} is a {v.causality}, not a parameter")
-            if v.type == "Real":
-                real.append((v.valueReference, float(value)))
-            elif v.type in ("Integer", "Enumeration"):
-                integer.append((v.valueReference, int(value)))
-            elif v.type == "Boolean":
-                boolean.append((v.valueReference, bool(value)))
-            else:
-                raise ValueError(f"--set {name}: type {v.type} not supported")
-        swept = [self.vr(n) for n in SWEPT]
-        stats = [self.vr(n) for n in cfg.stats]
-        counters = [self.vr(n) for n in COUNTERS]
-        prep = (real, integer, boolean, swept, stats, counters)
-        self._prepared = (key, prep)
-        return prep
+    def _setters_for(self, cfg: SweepConfig) -> _Setters:
+        if self._setters[0] != cfg.overrides:
+            self._setters = (dict(cfg.overrides), _Setters(self.vars, cfg.overrides))
+        return self._setters[1]
+
+    def _vrs(self, names) -> list:
+        names = tuple(names)
+        if names not in self._outputs:
+            self._outputs[names] = [self.vr(n) for n in names]
+        return self._outputs[names]
+
+    def start(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
+        """Set up and initialize the instance for one point (the overrides,
+        then the swept parameters); afterwards it stands at t = 0."""
+        self.messages.clear()
+        set_ = self._setters_for(cfg)
+        s = self.slave
+        s.setupExperiment(tolerance=cfg.tolerance, startTime=0.0, stopTime=cfg.stop_time)
+        s.enterInitializationMode()
+        if set_.real:
+            s.setReal([vr for vr, _ in set_.real], [x for _, x in set_.real])
+        if set_.integer:
+            s.setInteger([vr for vr, _ in set_.integer], [x for _, x in set_.integer])
+        if set_.boolean:
+            s.setBoolean([vr for vr, _ in set_.boolean], [x for _, x in set_.boolean])
+        s.setReal(self._swept, [float(sigma), float(alpha), float(beta)])
+        s.exitInitializationMode()
 
     def run(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
         """One point: (statistics, [nfev, steps], (wall s, CPU s of this thread))."""
-        self.messages.clear()
-        real, integer, boolean, swept, stats, counters = self._prepare(cfg)
+        stats = self._vrs(cfg.stats)
         s = self.slave
-        t_stop = cfg.stop_time
         t0, c0 = time.perf_counter(), time.thread_time()
-        s.setupExperiment(tolerance=cfg.tolerance, startTime=0.0, stopTime=t_stop)
-        s.enterInitializationMode()
-        if real:
-            s.setReal([vr for vr, _ in real], [x for _, x in real])
-        if integer:
-            s.setInteger([vr for vr, _ in integer], [x for _, x in integer])
-        if boolean:
-            s.setBoolean([vr for vr, _ in boolean], [x for _, x in boolean])
-        s.setReal(swept, [float(sigma), float(alpha), float(beta)])
-        s.exitInitializationMode()
-        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_stop)
+        self.start(cfg, sigma, alpha, beta)
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=cfg.stop_time)
         values = s.getReal(stats)
-        count = s.getInteger(counters)
+        count = s.getInteger(self._counters)
         wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         s.reset()
         return values, count, (wall, cpu)
@@ -169,23 +187,13 @@ class Runner:
         m_s, a, b = (self.start_value(n, cfg) for n in ("m_s", "a", "b"))
         loads = [m_s * g * b / (a + b) / 2 + self.start_value("m_u_front", cfg) * g] * 2 + \
                 [m_s * g * a / (a + b) / 2 + self.start_value("m_u_rear", cfg) * g] * 2
-        real, integer, boolean, swept, _, counters = self._prepare(replace(cfg, stats=()))
-        vr = [self.vr(f"f_tire_{c}") for c in ("fl", "fr", "rl", "rr")]
+        vr = self._vrs(f"f_tire_{c}" for c in ("fl", "fr", "rl", "rr"))
         s = self.slave
         t_stop = cfg.stop_time
         t_on = self.start_value("stats_t_start", cfg)
         h = float(cfg.sample)
         t0, c0 = time.perf_counter(), time.thread_time()
-        s.setupExperiment(tolerance=cfg.tolerance, startTime=0.0, stopTime=t_stop)
-        s.enterInitializationMode()
-        if real:
-            s.setReal([v for v, _ in real], [x for _, x in real])
-        if integer:
-            s.setInteger([v for v, _ in integer], [x for _, x in integer])
-        if boolean:
-            s.setBoolean([v for v, _ in boolean], [x for _, x in boolean])
-        s.setReal(swept, [float(sigma), float(alpha), float(beta)])
-        s.exitInitializationMode()
+        self.start(cfg, sigma, alpha, beta)
         if t_on > 0:
             s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_on)
         n = int(round((t_stop - t_on) / h))
@@ -208,7 +216,7 @@ class Runner:
             if c < min_contact:
                 min_contact = c
             step(currentCommunicationPoint=t_on + k * h, communicationStepSize=h)
-        count = s.getInteger(counters)
+        count = s.getInteger(self._counters)
         wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         s.reset()
         values = [x / n for x in off] + [all_off / n, float(min_contact), tmax]
