@@ -155,3 +155,25 @@ def test_figures_and_report_from_a_small_grid(fmu_path, tmp_path):
     for n in range(1, 20):
         assert f"\n| {n} |" in report, f"claim {n} missing from the report"
     assert "**does not hold**" in report and "**holds**" in report
+
+
+def test_user_errors_are_their_own_class(fmu_path, tmp_path):
+    from paper_sweep import worker
+    from paper_sweep.errors import ParameterError, UserError
+    # an override the FMU does not have stops the sweep, as a UserError ...
+    with pytest.raises(ParameterError, match="--set no_such_parameter") as e:
+        worker.run_chunk(str(fmu_path), "test", SweepConfig(overrides={"no_such_parameter": 1.0}),
+                         [(0.0, 0.0, 0.0)])
+    assert isinstance(e.value, UserError)
+    # ... while a point the FMU fails (RK4 at a 0.5 s step diverges) is a row
+    rows = worker.run_chunk(str(fmu_path), "test",
+                            SweepConfig(overrides={"solver": 1, "rk4_step": 0.5}), [(0.0, 0.0, 0.0)])
+    worker.release()
+    assert rows[0]["status"] == "error" and "no longer finite" in rows[0]["message"], rows
+    # the command line prints a user error as one line and exits with 2
+    cmd = [sys.executable, str(SWEEP), "run", "--fmu", str(fmu_path), "--sigma", "0", "--alpha", "0",
+           "--beta", "0", "--serial", "--set", "no_such_parameter=1", "--out", str(tmp_path)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert p.returncode == 2, p
+    assert p.stderr.strip() == "error: --set no_such_parameter: the FMU has no variable named " \
+                               "'no_such_parameter'", p.stderr

@@ -11,6 +11,7 @@ from pathlib import Path
 from . import STATS
 from . import engine as E
 from .config import Execution, Mode, SweepConfig
+from .errors import ParameterError, UserError
 
 
 
@@ -140,7 +141,7 @@ def parser():
 
 def _check_fmu(path):
     if not Path(path).is_file():
-        sys.exit(f"error: {path} not found; build it with `cargo xtask bundle`")
+        raise UserError(f"{path} not found; build it with `cargo xtask bundle`")
 
 
 def _check_overrides(fmu, overrides, stats=()):
@@ -149,14 +150,14 @@ def _check_overrides(fmu, overrides, stats=()):
     v = {x.name: x for x in md.modelVariables}
     for n in overrides:
         if n not in v:
-            sys.exit(f"error: --set {n}: the FMU has no variable named {n!r}")
+            raise ParameterError(f"--set {n}: the FMU has no variable named {n!r}")
         if v[n].causality != "parameter" or v[n].variability not in ("fixed", "tunable"):
-            sys.exit(f"error: --set {n}: {n} is not a settable parameter ({v[n].causality})")
+            raise ParameterError(f"--set {n}: {n} is not a settable parameter ({v[n].causality})")
         if n in ("sigma", "road_alpha", "road_beta"):
-            sys.exit(f"error: --set {n}: {n} is swept; use the grid options")
+            raise ParameterError(f"--set {n}: {n} is swept; use the grid options")
     for n in stats:
         if n not in v or v[n].causality != "output" or v[n].type != "Real":
-            sys.exit(f"error: --stats {n}: not a Real output of the FMU")
+            raise ParameterError(f"--stats {n}: not a Real output of the FMU")
 
 
 def _config(args, stats, mode=Mode.STATS):
@@ -314,6 +315,9 @@ def main(argv=None):
     try:
         {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
          "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args)
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         return 130
     return 0

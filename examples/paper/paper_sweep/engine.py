@@ -13,6 +13,7 @@ from pathlib import Path
 
 from . import worker as W
 from .config import Execution, SweepConfig
+from .errors import UserError
 from .store import Store, key
 
 
@@ -164,9 +165,9 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
                 for fut in as_completed(futures):
                     try:
                         rows = fut.result()
+                    except UserError:
+                        raise
                     except Exception as e:   # noqa: BLE001 - a lost task fails its points only
-                        if isinstance(e, (KeyError, ValueError)) and "--set" in str(e):
-                            raise
                         summary["failed"] += sizes[fut.key]
                         bar.update(sizes[fut.key], summary["failed"])
                         print(f"\n{label}: a task of {sizes[fut.key]} points failed: "

@@ -24,6 +24,7 @@ import os
 from pathlib import Path
 
 from .config import SweepConfig
+from .errors import ConfigMismatch
 
 TAIL = ["solver_nfev", "solver_steps", "fmu_ms", "fmu_cpu_ms", "worker", "message", "status"]
 KEYS = ["sigma", "alpha", "beta"]
@@ -41,10 +42,6 @@ def _fmt(v):
     if isinstance(v, float):
         return repr(v)
     return "" if v is None else str(v)
-
-
-class ConfigMismatch(RuntimeError):
-    pass
 
 
 class Store:

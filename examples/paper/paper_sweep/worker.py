@@ -34,6 +34,7 @@ import time
 import types
 
 from .config import Mode, SweepConfig
+from .errors import ParameterError, UserError
 
 _STATE_MODULE = "_fullcar_paper_sweep_state"
 
@@ -88,9 +89,9 @@ class _Setters:
         for name, value in overrides.items():
             v = variables.get(name)
             if v is None:
-                raise KeyError(f"--set {name}: the FMU has no variable named {name!r}")
+                raise ParameterError(f"--set {name}: the FMU has no variable named {name!r}")
             if v.causality not in ("parameter", "input"):
-                raise ValueError(f"--set {name}: {name} is a {v.causality}, not a parameter")
+                raise ParameterError(f"--set {name}: {name} is a {v.causality}, not a parameter")
             if v.type == "Real":
                 self.real.append((v.valueReference, float(value)))
             elif v.type in ("Integer", "Enumeration"):
@@ -98,7 +99,7 @@ class _Setters:
             elif v.type == "Boolean":
                 self.boolean.append((v.valueReference, bool(value)))
             else:
-                raise ValueError(f"--set {name}: type {v.type} not supported")
+                raise ParameterError(f"--set {name}: type {v.type} not supported")
 
 
 class Runner:
@@ -284,7 +285,8 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
     ``fmu`` is the FMU's bytes (what the Dask client scatters to the workers)
     or a path to the .fmu; ``sha`` its SHA-256 (keys the extraction and the
     instances).  A point whose FMU call fails gets status "error" and a message;
-    the instance is then rebuilt for the next point.
+    the instance is then rebuilt for the next point.  A UserError (an
+    override the FMU does not have) is raised: it stops the sweep.
     """
     import socket
     host = f"{socket.gethostname()}:{os.getpid()}"
@@ -303,6 +305,8 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
             row["fmu_cpu_ms"] = wall[1] * 1e3
             row["status"] = "ok"
             row["message"] = ""
+        except UserError:
+            raise
         except Exception as e:   # noqa: BLE001 - one bad point must not end the sweep
             r = _state().runners.get((sha, threading.get_ident()))
             log = " | ".join(r.messages[-3:]) if r is not None else ""
@@ -310,8 +314,6 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
             row.update({n: float("nan") for n in cfg.stats})
             row["status"] = "error"
             row["message"] = f"{type(e).__name__}: {e}" + (f" | FMU log: {log}" if log else "")
-            if isinstance(e, (KeyError, ValueError)) and "--set" in str(e):
-                raise
         row["worker"] = host
         rows.append(row)
     return rows
