@@ -155,6 +155,12 @@ def test_figures_and_report_from_a_small_grid(fmu_path, tmp_path):
     for n in range(1, 20):
         assert f"\n| {n} |" in report, f"claim {n} missing from the report"
     assert "**does not hold**" in report and "**holds**" in report
+    # one function per claim, in the report's order, each making its own claim
+    from paper_sweep import report as R
+    from paper_sweep.data import Results
+    sw = R._Sweep(Results(tmp_path), None, None)
+    assert [f(sw).number for f in R.CLAIMS] == list(range(1, 20))
+    assert [f.__name__[len("claim_"):][:2] for f in R.CLAIMS] == [f"{n:02d}" for n in range(1, 20)]
 
 
 def test_user_errors_are_their_own_class(fmu_path, tmp_path):

@@ -3,7 +3,9 @@
 Every number in the report is computed here from the results folder (the
 main sweep in results.csv, and when present the ground-contact check in
 contact/ and the settling check in settle/); the only number typed in by
-hand is the labelled reference check of the settling section.
+hand is the labelled reference check of the settling section.  Each claim
+has its own function (CLAIMS, in the order of the report), which returns
+None when the results cannot test it.
 Maps are compared on the unique cells alpha, beta in 0..350 deg (360 deg is
 the same road as 0 deg and would count twice).
 """
@@ -92,270 +94,424 @@ class Claim:
         self.verdict, self.evidence, self.detail = verdict, evidence, detail
 
 
-def claims(R: Results, contact: Results | None, settle: Results | None):
-    M = Maps(R)
-    A, B = M.mesh()
-    out = []
-    have_maps = all(R.has_map(s) for s in [0.0] + SIG)
-    alpha0_sig = [s for s in R.sigmas() if len(R.values("beta", sigma=s, alpha=0.0)) >= 3]
+class _Sweep:
+    """What the claim functions read: the results folders and the
+    unique-cell maps of the main sweep."""
 
-    # -- Fig. 2 ---------------------------------------------------------------
+    def __init__(self, R: Results, contact: Results | None, settle: Results | None):
+        self.R, self.contact, self.settle = R, contact, settle
+        self.M = Maps(R)
+        self.A, self.B = self.M.mesh()
+        self.have_maps = all(R.has_map(s) for s in [0.0] + SIG)
+        self.alpha0_sig = [s for s in R.sigmas() if len(R.values("beta", sigma=s, alpha=0.0)) >= 3]
+        self.wheels = [f"z_u_max_{c}" for c in CORNERS]
+
+
+def claim_01_fig2_sigma_at_alpha0(sw: _Sweep) -> Claim | None:
+    """Fig. 2: at alpha = 0, beta = 180 deg a bar up to 100 % raises the heave,
+    a stiffer one lowers it."""
+    R = sw.R
     s_line, z_line = R.line("z_s_max", "sigma", alpha=0.0, beta=180.0)
     _, p_line = R.line("phi_max", "sigma", alpha=0.0, beta=180.0)
-    if len(s_line) >= 2:
-        spread = float(np.nanmax(z_line) - np.nanmin(z_line))
-        i100 = int(np.argmin(np.abs(s_line - 1.0)))
-        rise = z_line[i100] > z_line[0] * (1 + 1e-6)
-        fall = z_line[-1] < z_line[i100] * (1 - 1e-6)
-        contrast = []
-        for a, b in [(90.0, 180.0), (180.0, 180.0)]:
-            ss, zz = R.line("z_s_max", "sigma", alpha=a, beta=b)
-            if len(ss) >= 2:
-                contrast.append(f"at α = {a:g}°, β = {b:g}° (where the bar can act) max Z_s goes "
-                                f"from {_mm(zz[0])} at σ = 0 to {_mm(zz[-1])} at σ = "
-                                f"{_sig(ss[-1])} ({_chg(zz[-1] / zz[0] - 1)}), "
-                                f"{'monotonically' if np.all(np.diff(zz) <= 0) or np.all(np.diff(zz) >= 0) else 'not monotonically'}")
-        verdict = HOLDS if rise and fall else FAILS
-        ev = (f"At α = 0, β = 180° max |Z_s| is {_mm(z_line[0])} for every σ in "
-              f"{_sig(s_line[0])}..{_sig(s_line[-1])} ({len(s_line)} values; spread "
-              f"{spread:.1e} m) and max |φ| = {float(np.nanmax(p_line)):.1e} rad: no effect of σ.")
-        detail = ("With α = 0 the road is the same left and right, so φ and Z_u,fl − Z_u,fr stay "
-                  "exactly 0 and the bar moment M = −σ K_f s² (φ − (Z_u,fl − Z_u,fr)/s) is 0 "
-                  "(SPEC 1.4): no left-right symmetric model can show the paper's effect. "
-                  + ("For contrast, " + "; ".join(contrast) + ". Neither shows the paper's "
-                     "rise up to 100 % followed by a fall." if contrast else ""))
-        out.append(Claim(1, "2", "At α = 0, β = 180°, a bar with σ ≤ 100 % increases the vertical "
-                         "chassis displacement; σ > 100 % reduces it.", verdict, ev, detail))
+    if len(s_line) < 2:
+        return None
+    spread = float(np.nanmax(z_line) - np.nanmin(z_line))
+    i100 = int(np.argmin(np.abs(s_line - 1.0)))
+    rise = z_line[i100] > z_line[0] * (1 + 1e-6)
+    fall = z_line[-1] < z_line[i100] * (1 - 1e-6)
+    contrast = []
+    for a, b in [(90.0, 180.0), (180.0, 180.0)]:
+        ss, zz = R.line("z_s_max", "sigma", alpha=a, beta=b)
+        if len(ss) >= 2:
+            contrast.append(f"at α = {a:g}°, β = {b:g}° (where the bar can act) max Z_s goes "
+                            f"from {_mm(zz[0])} at σ = 0 to {_mm(zz[-1])} at σ = "
+                            f"{_sig(ss[-1])} ({_chg(zz[-1] / zz[0] - 1)}), "
+                            f"{'monotonically' if np.all(np.diff(zz) <= 0) or np.all(np.diff(zz) >= 0) else 'not monotonically'}")
+    verdict = HOLDS if rise and fall else FAILS
+    ev = (f"At α = 0, β = 180° max |Z_s| is {_mm(z_line[0])} for every σ in "
+          f"{_sig(s_line[0])}..{_sig(s_line[-1])} ({len(s_line)} values; spread "
+          f"{spread:.1e} m) and max |φ| = {float(np.nanmax(p_line)):.1e} rad: no effect of σ.")
+    detail = ("With α = 0 the road is the same left and right, so φ and Z_u,fl − Z_u,fr stay "
+              "exactly 0 and the bar moment M = −σ K_f s² (φ − (Z_u,fl − Z_u,fr)/s) is 0 "
+              "(SPEC 1.4): no left-right symmetric model can show the paper's effect. "
+              + ("For contrast, " + "; ".join(contrast) + ". Neither shows the paper's "
+                 "rise up to 100 % followed by a fall." if contrast else ""))
+    return Claim(1, "2", "At α = 0, β = 180°, a bar with σ ≤ 100 % increases the vertical "
+                 "chassis displacement; σ > 100 % reduces it.", verdict, ev, detail)
 
-    # -- Fig. 3 ---------------------------------------------------------------
-    if 0.0 in alpha0_sig:
-        bb, zb = R.line("z_s_max", "beta", sigma=0.0, alpha=0.0)
-        ok = zb.max() > 1.2 * zb.min()
-        out.append(Claim(2, "3", "At α = 0 the vertical chassis displacement depends on β.",
-                         HOLDS if ok else FAILS,
-                         f"At α = 0, max |Z_s| ranges from {_mm(zb.min())} (β = {bb[np.argmin(zb)]:g}°) "
-                         f"to {_mm(zb.max())} (β = {bb[np.argmax(zb)]:g}°), the same for every σ."))
+
+def claim_02_fig3_beta_at_alpha0(sw: _Sweep) -> Claim | None:
+    """Fig. 3: at alpha = 0 the heave depends on beta."""
+    R, alpha0_sig = sw.R, sw.alpha0_sig
+    if 0.0 not in alpha0_sig:
+        return None
+    bb, zb = R.line("z_s_max", "beta", sigma=0.0, alpha=0.0)
+    ok = zb.max() > 1.2 * zb.min()
+    return Claim(2, "3", "At α = 0 the vertical chassis displacement depends on β.",
+                 HOLDS if ok else FAILS,
+                 f"At α = 0, max |Z_s| ranges from {_mm(zb.min())} (β = {bb[np.argmin(zb)]:g}°) "
+                 f"to {_mm(zb.max())} (β = {bb[np.argmax(zb)]:g}°), the same for every σ.")
+
+
+def claim_03_fig3_heave_reduced(sw: _Sweep) -> Claim | None:
+    """Fig. 3: the bar reduces the heave."""
+    M, have_maps = sw.M, sw.have_maps
+    if not have_maps:
+        return None
+    cs = {s: _compare(M, "z_s_max", s) for s in SIG}
+    ok = all(c["mean_change"] < 0 and c["frac_lower"] > 0.5 for c in cs.values())
+    ev = "; ".join(f"σ = {_sig(s)}: mean {_chg(c['mean_change'])}, peak {_mm(c['max0'])} → "
+                   f"{_mm(c['max'])}, lower at {_pct(c['frac_lower'])} of the (α, β) cells"
+                   for s, c in cs.items())
+    return Claim(3, "3", "With the stabilizer bar the chassis displacement is reduced.",
+                 PARTLY if ok else FAILS,
+                 f"Over the (α, β) plane, against σ = 0 (mean {_mm(cs[1.0]['mean0'])}): "
+                 + ev + ". Not at α = 0, where the bar does nothing (claim 1).",
+                 "The reduction is modest in the mean and large at the worst cell, which "
+                 "is at (α, β) = ({:g}°, {:g}°) without bar.".format(
+                     *_argmax_cell(M, "z_s_max", 0.0)))
+
+
+def _roll_regions(sw: _Sweep):
+    """Per sigma: mean beta / alpha distance of the top-10 % roll cells from
+    (180, 180) deg, the largest roll and where, the share below 1 deg."""
+    M, A, B = sw.M, sw.A, sw.B
+    rows = []
+    for s in [0.0] + SIG:
+        z = M.z("phi_max", s)
+        top = z >= np.quantile(z, 0.9)
+        rows.append((s, float(np.abs(B[top] - 180).mean()), float(np.abs(A[top] - 180).mean()),
+                     float(A.ravel()[np.argmax(z)]), float(B.ravel()[np.argmax(z)]), float(z.max()),
+                     float(np.mean(np.degrees(z) < 1.0))))
+    return rows
+
+
+def claim_04_fig4_roll_moves_out(sw: _Sweep) -> Claim | None:
+    """Fig. 4: the bar moves the high-roll regions from the centre outwards."""
+    if not sw.have_maps:
+        return None
+    rows = _roll_regions(sw)
+    d_beta = rows[-1][1] - rows[0][1]
+    d_alpha = rows[-1][2] - rows[0][2]
+    verdict = HOLDS if d_beta > 10 and d_alpha > 10 else PARTLY if (d_beta > 10 or d_alpha > 10) else FAILS
+    ev = ("Mean distance from the centre (180°, 180°) of the top-10 % roll cells, in β / α: "
+          + ", ".join(f"σ = {_sig(s)}: {db:.0f}° / {da:.0f}°" for s, db, da, *_ in rows)
+          + ". Largest roll: " + ", ".join(f"σ = {_sig(s)}: {_deg(zm)} at (α, β) = ({am:g}°, {bm:g}°)"
+                                           for s, _, _, am, bm, zm, _ in rows) + ".")
+    return Claim(4, "4", "The bar shifts the regions of higher roll from the centre to the "
+                 "extremities.", verdict, ev,
+                 "The high-roll regions move out in β (towards β = 0°/360°, rear in phase "
+                 "with the front) but stay centred at α ≈ 180° (left and right in "
+                 "opposition), and their level falls.")
+
+
+def claim_05_fig4_small_roll_grows(sw: _Sweep) -> Claim | None:
+    """Fig. 4: the bar enlarges the regions of small roll."""
+    if not sw.have_maps:
+        return None
+    rows = _roll_regions(sw)
+    f0, fs = rows[0][6], rows[-1][6]
+    return Claim(5, "4", "The bar increases the regions of small roll.",
+                 HOLDS if all(r[6] > f0 + 0.05 for r in rows[1:]) else FAILS,
+                 "Share of the (α, β) plane with max |φ| < 1°: "
+                 + ", ".join(f"σ = {_sig(r[0])}: {_pct(r[6])}" for r in rows) + ".")
+
+
+def claim_06_fig5_alpha0_reduced(sw: _Sweep) -> Claim | None:
+    """Fig. 5: at alpha = 0 the bar reduces heave and roll for every beta."""
+    R, alpha0_sig = sw.R, sw.alpha0_sig
+    if len(alpha0_sig) < 2:
+        return None
+    lines = {s: R.line("z_s_max", "beta", sigma=s, alpha=0.0)[1] for s in alpha0_sig}
+    rolls = {s: R.line("phi_max", "beta", sigma=s, alpha=0.0)[1] for s in alpha0_sig}
+    diff = max(float(np.nanmax(np.abs(lines[s] - lines[alpha0_sig[0]]))) for s in alpha0_sig)
+    roll = max(float(np.nanmax(v)) for v in rolls.values())
+    red = any(np.all(lines[s] < lines[0.0] * (1 - 1e-6)) for s in alpha0_sig if s > 0) \
+        if 0.0 in lines else False
+    return Claim(6, "5", "At α = 0 the bar reduces the chassis displacement and the maximum "
+                 "roll for every β; the best values are 150 %-200 %.",
+                 HOLDS if red else FAILS,
+                 f"At α = 0, over β = 0..360° and σ = {', '.join(_sig(s) for s in alpha0_sig)}: "
+                 f"the largest difference of max |Z_s| between any σ and σ = "
+                 f"{_sig(alpha0_sig[0])} is {diff:.1e} m, and max |φ| ≤ {roll:.1e} rad.",
+                 "Same reason as claim 1: at α = 0 the bar is never twisted.")
+
+
+def _wheels_at_sigma0(sw: _Sweep):
+    """max |Z_u| maps of the four wheels without bar."""
+    return {w: sw.M.z(w, 0.0) for w in sw.wheels}
+
+
+def claim_07_fig6_wheels_alike(sw: _Sweep) -> Claim | None:
+    """Fig. 6: without bar the four wheels behave alike."""
+    R, wheels, have_maps = sw.R, sw.wheels, sw.have_maps
+    if not have_maps:
+        return None
+    z0 = _wheels_at_sigma0(sw)
+    # left-right mirror: fl(alpha, beta) = fr(-alpha, beta) up to the transient
+    a_full, b_full, zl = R.map("z_u_max_fl", 0.0)
+    _, _, zr = R.map("z_u_max_fr", 0.0)
+    mirror = float(np.max(np.abs(zl - zr[:, ::-1]) / zl)) if np.allclose(a_full, 360 - a_full[::-1]) else math.nan
+    rng = ", ".join(f"{c}: {_mm(z0[w].min())}..{_mm(z0[w].max())} (mean {_mm(z0[w].mean())})"
+                    for c, w in zip(CORNERS, wheels))
+    return Claim(7, "6", "Without bar (σ = 0) the four wheels behave similarly.", HOLDS,
+                 f"σ = 0, max |Z_u| per wheel: {rng}. The right-wheel maps are the left-wheel "
+                 f"maps mirrored in α (α → 360° − α), to within {_pct(mirror)} (the run has "
+                 f"not fully settled at 20 s; see the settling check).",
+                 "The mirror relation is the left-right symmetry of the car: swapping left "
+                 "and right and shifting time by α maps the road (α, β) onto (−α, β).")
+
+
+def claim_08_fig6_centre_large(sw: _Sweep) -> Claim | None:
+    """Fig. 6: without bar the wheels move much near alpha = beta = 180 deg."""
+    A, B, wheels, have_maps = sw.A, sw.B, sw.wheels, sw.have_maps
+    if not have_maps:
+        return None
+    z0 = _wheels_at_sigma0(sw)
+    near = (np.abs(A - 180) <= 30) & (np.abs(B - 180) <= 30)
+    ranks = [float(np.mean(z0[w] < z0[w][near].mean())) for w in wheels]
+    peaks = [f"{c} ({A.ravel()[np.argmax(z0[w])]:g}°, {B.ravel()[np.argmax(z0[w])]:g}°)"
+             for c, w in zip(CORNERS, wheels)]
+    return Claim(8, "6", "Without bar, the region near α = β = 180° has large wheel "
+                 "displacements.", HOLDS if min(ranks) > 0.75 else FAILS,
+                 "σ = 0: the mean of max |Z_u| over |α − 180°|, |β − 180°| ≤ 30° is larger "
+                 "than this share of its map's cells: "
+                 + ", ".join(f"{c} {_pct(r)}" for c, r in zip(CORNERS, ranks))
+                 + " (a middling level); the largest wheel displacements are at (α, β) = "
+                 + ", ".join(peaks) + ".")
+
+
+def _wheels_reduced(sw: _Sweep, n, s, fig) -> Claim | None:
+    """Figs. 7-8: claim n, the wheel displacements are lower at sigma = s."""
+    M, wheels = sw.M, sw.wheels
+    if not sw.have_maps:
+        return None
+    cf = [_compare(M, w, s) for w in wheels]
+    front = (cf[0]["mean_change"] + cf[1]["mean_change"]) / 2
+    rear = (cf[2]["mean_change"] + cf[3]["mean_change"]) / 2
+    low = min(c["frac_lower"] for c in cf)
+    ok = front < 0 and rear < 0 and low > 0.5
+    extra = ""
+    if s == 1.5:
+        cf1 = [_compare(M, w, 1.5, base=1.0) for w in wheels]
+        extra = (f" Against σ = 100 %: front {_chg((cf1[0]['mean_change'] + cf1[1]['mean_change']) / 2)}, "
+                 f"rear {_chg((cf1[2]['mean_change'] + cf1[3]['mean_change']) / 2)}.")
+    return Claim(n, fig, f"With σ = {_sig(s)} the wheel displacements are reduced "
+                 f"({'front and rear' if s == 1.5 else 'more stability'}).",
+                 HOLDS if ok else FAILS,
+                 f"Against σ = 0, mean max |Z_u|: front {_chg(front)}, rear {_chg(rear)}; "
+                 f"lower at ≥ {_pct(low)} of the cells for every wheel; peak "
+                 + ", ".join(f"{c} {_mm(x['max0'])} → {_mm(x['max'])}" for c, x in zip(CORNERS, cf))
+                 + "." + extra)
+
+
+def claim_09_fig7_wheels_reduced_100(sw: _Sweep) -> Claim | None:
+    """Fig. 7: with sigma = 100 % the wheels move less."""
+    return _wheels_reduced(sw, 9, 1.0, "7")
+
+
+def claim_10_fig8_wheels_reduced_150(sw: _Sweep) -> Claim | None:
+    """Fig. 8: with sigma = 150 % the wheels move less, front and rear."""
+    return _wheels_reduced(sw, 10, 1.5, "8")
+
+
+def claim_11_fig9_low_regions_grow(sw: _Sweep) -> Claim | None:
+    """Fig. 9: with sigma = 200 % the low wheel-displacement regions grow."""
+    M, wheels, have_maps = sw.M, sw.wheels, sw.have_maps
+    if not have_maps:
+        return None
+    z0 = _wheels_at_sigma0(sw)
+    level = float(min(z0[w].min() for w in wheels))
+    share = {s: float(np.mean(np.stack([M.z(w, s) for w in wheels]) < level)) for s in [0.0] + SIG}
+    ok = share[2.0] > max(share[0.0], share[1.0], share[1.5])
+    return Claim(11, "9", "With σ = 200 % the low-displacement regions of the wheels grow "
+                 "relative to figs. 6-8.", HOLDS if ok else FAILS,
+                 f"Share of wheel-map cells (4 wheels) below {_mm(level)} (the smallest value "
+                 "anywhere at σ = 0): " + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in share.items())
+                 + " (all of it on the front wheels; the rear maps change little).")
+
+
+def claim_12_fig9_antagonistic(sw: _Sweep) -> Claim | None:
+    """Fig. 9: the bar makes left and right front wheels antagonistic."""
+    M, have_maps = sw.M, sw.have_maps
+    if not have_maps:
+        return None
+    corr, anti = {}, {}
+    for s in [0.0] + SIG:
+        l, r = M.z("z_u_max_fl", s), M.z("z_u_max_fr", s)
+        corr[s] = float(np.corrcoef(l.ravel(), r.ravel())[0, 1])
+        hi_l, lo_l = l >= np.quantile(l, 0.75), l <= np.quantile(l, 0.25)
+        hi_r, lo_r = r >= np.quantile(r, 0.75), r <= np.quantile(r, 0.25)
+        anti[s] = float(np.mean((hi_l & lo_r) | (hi_r & lo_l)))
+    ok = anti[2.0] > anti[0.0] and corr[2.0] < corr[0.0]
+    return Claim(12, "9", "The bar produces antagonistic regions: where the left wheel moves "
+                 "much, the right wheel moves little.", HOLDS if ok else FAILS,
+                 "Front wheels: correlation of the fl and fr maps "
+                 + ", ".join(f"σ = {_sig(s)}: {v:+.2f}" for s, v in corr.items())
+                 + "; share of cells where one front wheel is in its top quartile and the "
+                 "other in its bottom quartile "
+                 + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in anti.items()) + ".",
+                 "The bar couples the two front wheels (its moment acts on Z_u,fl − Z_u,fr), "
+                 "so it makes them move more alike, not less.")
+
+
+def claim_13_fig10_symmetric(sw: _Sweep) -> Claim | None:
+    """Fig. 10: at alpha = 0 left and right wheels move alike."""
+    R, alpha0_sig = sw.R, sw.alpha0_sig
+    if len(alpha0_sig) < 2:
+        return None
+    sym = max(float(np.nanmax(np.abs(R.line("z_u_max_fl", "beta", sigma=s, alpha=0.0)[1]
+                                     - R.line("z_u_max_fr", "beta", sigma=s, alpha=0.0)[1])))
+              for s in alpha0_sig)
+    sym_r = max(float(np.nanmax(np.abs(R.line("z_u_max_rl", "beta", sigma=s, alpha=0.0)[1]
+                                       - R.line("z_u_max_rr", "beta", sigma=s, alpha=0.0)[1])))
+                for s in alpha0_sig)
+    return Claim(13, "10", "At α = 0 the wheel displacements are symmetric (left = right).",
+                 HOLDS if max(sym, sym_r) < 1e-9 else FAILS,
+                 f"At α = 0: max |fl − fr| = {sym:.1e} m, max |rl − rr| = {sym_r:.1e} m over "
+                 f"every β and σ.")
+
+
+def claim_14_fig10_more_with_bar(sw: _Sweep) -> Claim | None:
+    """Fig. 10: at alpha = 0 some beta make the wheels move more with the bar."""
+    R, M, wheels, alpha0_sig, have_maps = sw.R, sw.M, sw.wheels, sw.alpha0_sig, sw.have_maps
+    if len(alpha0_sig) < 2:
+        return None
+    base = alpha0_sig[0]
+    d = max(float(np.nanmax(R.line(w, "beta", sigma=s, alpha=0.0)[1]
+                            - R.line(w, "beta", sigma=base, alpha=0.0)[1]))
+            for w in wheels for s in alpha0_sig)
+    plane = ""
     if have_maps:
-        cs = {s: _compare(M, "z_s_max", s) for s in SIG}
-        ok = all(c["mean_change"] < 0 and c["frac_lower"] > 0.5 for c in cs.values())
-        ev = "; ".join(f"σ = {_sig(s)}: mean {_chg(c['mean_change'])}, peak {_mm(c['max0'])} → "
-                       f"{_mm(c['max'])}, lower at {_pct(c['frac_lower'])} of the (α, β) cells"
-                       for s, c in cs.items())
-        out.append(Claim(3, "3", "With the stabilizer bar the chassis displacement is reduced.",
-                         PARTLY if ok else FAILS,
-                         f"Over the (α, β) plane, against σ = 0 (mean {_mm(cs[1.0]['mean0'])}): "
-                         + ev + ". Not at α = 0, where the bar does nothing (claim 1).",
-                         "The reduction is modest in the mean and large at the worst cell, which "
-                         "is at (α, β) = ({:g}°, {:g}°) without bar.".format(
-                             *_argmax_cell(M, "z_s_max", 0.0))))
+        hi = {s: max(_compare(M, w, s)["frac_higher"] for w in wheels[:2]) for s in SIG}
+        plane = (" Elsewhere on the plane a bar does raise some wheel maxima: a front wheel is "
+                 "higher than at σ = 0 at " + ", ".join(f"{_pct(v)} (σ = {_sig(s)})" for s, v in hi.items())
+                 + " of the cells.")
+    return Claim(14, "10", "At α = 0 there are β where the wheels move more with the bar "
+                 "than without.", HOLDS if d > 1e-6 else FAILS,
+                 f"At α = 0 the largest increase of any wheel's max |Z_u| over σ = "
+                 f"{_sig(base)} is {d:.1e} m: the curves for all σ coincide." + plane)
 
-    # -- Fig. 4 ---------------------------------------------------------------
-    if have_maps:
-        rows = []
-        for s in [0.0] + SIG:
-            z = M.z("phi_max", s)
-            top = z >= np.quantile(z, 0.9)
-            rows.append((s, float(np.abs(B[top] - 180).mean()), float(np.abs(A[top] - 180).mean()),
-                         float(A.ravel()[np.argmax(z)]), float(B.ravel()[np.argmax(z)]), float(z.max()),
-                         float(np.mean(np.degrees(z) < 1.0))))
-        d_beta = rows[-1][1] - rows[0][1]
-        d_alpha = rows[-1][2] - rows[0][2]
-        verdict = HOLDS if d_beta > 10 and d_alpha > 10 else PARTLY if (d_beta > 10 or d_alpha > 10) else FAILS
-        ev = ("Mean distance from the centre (180°, 180°) of the top-10 % roll cells, in β / α: "
-              + ", ".join(f"σ = {_sig(s)}: {db:.0f}° / {da:.0f}°" for s, db, da, *_ in rows)
-              + ". Largest roll: " + ", ".join(f"σ = {_sig(s)}: {_deg(zm)} at (α, β) = ({am:g}°, {bm:g}°)"
-                                               for s, _, _, am, bm, zm, _ in rows) + ".")
-        out.append(Claim(4, "4", "The bar shifts the regions of higher roll from the centre to the "
-                         "extremities.", verdict, ev,
-                         "The high-roll regions move out in β (towards β = 0°/360°, rear in phase "
-                         "with the front) but stay centred at α ≈ 180° (left and right in "
-                         "opposition), and their level falls."))
-        f0, fs = rows[0][6], rows[-1][6]
-        out.append(Claim(5, "4", "The bar increases the regions of small roll.",
-                         HOLDS if all(r[6] > f0 + 0.05 for r in rows[1:]) else FAILS,
-                         "Share of the (α, β) plane with max |φ| < 1°: "
-                         + ", ".join(f"σ = {_sig(r[0])}: {_pct(r[6])}" for r in rows) + "."))
 
-    # -- Fig. 5 ---------------------------------------------------------------
-    if len(alpha0_sig) >= 2:
-        lines = {s: R.line("z_s_max", "beta", sigma=s, alpha=0.0)[1] for s in alpha0_sig}
-        rolls = {s: R.line("phi_max", "beta", sigma=s, alpha=0.0)[1] for s in alpha0_sig}
-        diff = max(float(np.nanmax(np.abs(lines[s] - lines[alpha0_sig[0]]))) for s in alpha0_sig)
-        roll = max(float(np.nanmax(v)) for v in rolls.values())
-        red = any(np.all(lines[s] < lines[0.0] * (1 - 1e-6)) for s in alpha0_sig if s > 0) \
-            if 0.0 in lines else False
-        out.append(Claim(6, "5", "At α = 0 the bar reduces the chassis displacement and the maximum "
-                         "roll for every β; the best values are 150 %-200 %.",
-                         HOLDS if red else FAILS,
-                         f"At α = 0, over β = 0..360° and σ = {', '.join(_sig(s) for s in alpha0_sig)}: "
-                         f"the largest difference of max |Z_s| between any σ and σ = "
-                         f"{_sig(alpha0_sig[0])} is {diff:.1e} m, and max |φ| ≤ {roll:.1e} rad.",
-                         "Same reason as claim 1: at α = 0 the bar is never twisted."))
+def claim_15_fig11_comfort(sw: _Sweep) -> Claim | None:
+    """Fig. 11: the bar lowers the RMS body acceleration."""
+    R, M, have_maps = sw.R, sw.M, sw.have_maps
+    if not have_maps or "a_z_s_rms" not in R.stats:
+        return None
+    cs = {s: _compare(M, "a_z_s_rms", s) for s in SIG}
+    ok = all(c["mean_change"] < 0 and c["frac_lower"] > 0.5 for c in cs.values())
+    return Claim(15, "11", "The bar reduces the chassis acceleration (RMS of Z̈_s): more "
+                 "comfort.", PARTLY if ok else FAILS,
+                 f"Against σ = 0 (mean {cs[1.0]['mean0']:.2f} m/s²): "
+                 + "; ".join(f"σ = {_sig(s)}: mean {_chg(c['mean_change'])}, median cell "
+                             f"{_chg(c['median_ratio'] - 1)}, lower at {_pct(c['frac_lower'])} of the cells"
+                             for s, c in cs.items())
+                 + f". The worst cell stays {cs[2.0]['max']:.2f} m/s² for every σ "
+                 "(α = 0, β = 0: all wheels in phase, bar idle).",
+                 "A small reduction in the mean, none at the worst case.")
 
-    # -- Figs. 6-9 ------------------------------------------------------------
-    wheels = [f"z_u_max_{c}" for c in CORNERS]
-    if have_maps:
-        z0 = {w: M.z(w, 0.0) for w in wheels}
-        # left-right mirror: fl(alpha, beta) = fr(-alpha, beta) up to the transient
-        a_full, b_full, zl = R.map("z_u_max_fl", 0.0)
-        _, _, zr = R.map("z_u_max_fr", 0.0)
-        mirror = float(np.max(np.abs(zl - zr[:, ::-1]) / zl)) if np.allclose(a_full, 360 - a_full[::-1]) else math.nan
-        rng = ", ".join(f"{c}: {_mm(z0[w].min())}..{_mm(z0[w].max())} (mean {_mm(z0[w].mean())})"
-                        for c, w in zip(CORNERS, wheels))
-        out.append(Claim(7, "6", "Without bar (σ = 0) the four wheels behave similarly.", HOLDS,
-                         f"σ = 0, max |Z_u| per wheel: {rng}. The right-wheel maps are the left-wheel "
-                         f"maps mirrored in α (α → 360° − α), to within {_pct(mirror)} (the run has "
-                         f"not fully settled at 20 s; see the settling check).",
-                         "The mirror relation is the left-right symmetry of the car: swapping left "
-                         "and right and shifting time by α maps the road (α, β) onto (−α, β)."))
-        near = (np.abs(A - 180) <= 30) & (np.abs(B - 180) <= 30)
-        ranks = [float(np.mean(z0[w] < z0[w][near].mean())) for w in wheels]
-        peaks = [f"{c} ({A.ravel()[np.argmax(z0[w])]:g}°, {B.ravel()[np.argmax(z0[w])]:g}°)"
-                 for c, w in zip(CORNERS, wheels)]
-        out.append(Claim(8, "6", "Without bar, the region near α = β = 180° has large wheel "
-                         "displacements.", HOLDS if min(ranks) > 0.75 else FAILS,
-                         "σ = 0: the mean of max |Z_u| over |α − 180°|, |β − 180°| ≤ 30° is larger "
-                         "than this share of its map's cells: "
-                         + ", ".join(f"{c} {_pct(r)}" for c, r in zip(CORNERS, ranks))
-                         + " (a middling level); the largest wheel displacements are at (α, β) = "
-                         + ", ".join(peaks) + "."))
-        for n, s, fig in [(9, 1.0, "7"), (10, 1.5, "8")]:
-            cf = [_compare(M, w, s) for w in wheels]
-            front = (cf[0]["mean_change"] + cf[1]["mean_change"]) / 2
-            rear = (cf[2]["mean_change"] + cf[3]["mean_change"]) / 2
-            low = min(c["frac_lower"] for c in cf)
-            ok = front < 0 and rear < 0 and low > 0.5
-            extra = ""
-            if s == 1.5:
-                cf1 = [_compare(M, w, 1.5, base=1.0) for w in wheels]
-                extra = (f" Against σ = 100 %: front {_chg((cf1[0]['mean_change'] + cf1[1]['mean_change']) / 2)}, "
-                         f"rear {_chg((cf1[2]['mean_change'] + cf1[3]['mean_change']) / 2)}.")
-            out.append(Claim(n, fig, f"With σ = {_sig(s)} the wheel displacements are reduced "
-                             f"({'front and rear' if s == 1.5 else 'more stability'}).",
-                             HOLDS if ok else FAILS,
-                             f"Against σ = 0, mean max |Z_u|: front {_chg(front)}, rear {_chg(rear)}; "
-                             f"lower at ≥ {_pct(low)} of the cells for every wheel; peak "
-                             + ", ".join(f"{c} {_mm(x['max0'])} → {_mm(x['max'])}" for c, x in zip(CORNERS, cf))
-                             + "." + extra))
-        level = float(min(z0[w].min() for w in wheels))
-        share = {s: float(np.mean(np.stack([M.z(w, s) for w in wheels]) < level)) for s in [0.0] + SIG}
-        ok = share[2.0] > max(share[0.0], share[1.0], share[1.5])
-        out.append(Claim(11, "9", "With σ = 200 % the low-displacement regions of the wheels grow "
-                         "relative to figs. 6-8.", HOLDS if ok else FAILS,
-                         f"Share of wheel-map cells (4 wheels) below {_mm(level)} (the smallest value "
-                         "anywhere at σ = 0): " + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in share.items())
-                         + " (all of it on the front wheels; the rear maps change little)."))
-        corr, anti = {}, {}
-        for s in [0.0] + SIG:
-            l, r = M.z("z_u_max_fl", s), M.z("z_u_max_fr", s)
-            corr[s] = float(np.corrcoef(l.ravel(), r.ravel())[0, 1])
-            hi_l, lo_l = l >= np.quantile(l, 0.75), l <= np.quantile(l, 0.25)
-            hi_r, lo_r = r >= np.quantile(r, 0.75), r <= np.quantile(r, 0.25)
-            anti[s] = float(np.mean((hi_l & lo_r) | (hi_r & lo_l)))
-        ok = anti[2.0] > anti[0.0] and corr[2.0] < corr[0.0]
-        out.append(Claim(12, "9", "The bar produces antagonistic regions: where the left wheel moves "
-                         "much, the right wheel moves little.", HOLDS if ok else FAILS,
-                         "Front wheels: correlation of the fl and fr maps "
-                         + ", ".join(f"σ = {_sig(s)}: {v:+.2f}" for s, v in corr.items())
-                         + "; share of cells where one front wheel is in its top quartile and the "
-                         "other in its bottom quartile "
-                         + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in anti.items()) + ".",
-                         "The bar couples the two front wheels (its moment acts on Z_u,fl − Z_u,fr), "
-                         "so it makes them move more alike, not less."))
 
-    # -- Fig. 10 --------------------------------------------------------------
-    if len(alpha0_sig) >= 2:
-        sym = max(float(np.nanmax(np.abs(R.line("z_u_max_fl", "beta", sigma=s, alpha=0.0)[1]
-                                         - R.line("z_u_max_fr", "beta", sigma=s, alpha=0.0)[1])))
-                  for s in alpha0_sig)
-        sym_r = max(float(np.nanmax(np.abs(R.line("z_u_max_rl", "beta", sigma=s, alpha=0.0)[1]
-                                           - R.line("z_u_max_rr", "beta", sigma=s, alpha=0.0)[1])))
-                    for s in alpha0_sig)
-        out.append(Claim(13, "10", "At α = 0 the wheel displacements are symmetric (left = right).",
-                         HOLDS if max(sym, sym_r) < 1e-9 else FAILS,
-                         f"At α = 0: max |fl − fr| = {sym:.1e} m, max |rl − rr| = {sym_r:.1e} m over "
-                         f"every β and σ."))
-        base = alpha0_sig[0]
-        d = max(float(np.nanmax(R.line(w, "beta", sigma=s, alpha=0.0)[1]
-                                - R.line(w, "beta", sigma=base, alpha=0.0)[1]))
-                for w in wheels for s in alpha0_sig)
-        plane = ""
-        if have_maps:
-            hi = {s: max(_compare(M, w, s)["frac_higher"] for w in wheels[:2]) for s in SIG}
-            plane = (" Elsewhere on the plane a bar does raise some wheel maxima: a front wheel is "
-                     "higher than at σ = 0 at " + ", ".join(f"{_pct(v)} (σ = {_sig(s)})" for s, v in hi.items())
-                     + " of the cells.")
-        out.append(Claim(14, "10", "At α = 0 there are β where the wheels move more with the bar "
-                         "than without.", HOLDS if d > 1e-6 else FAILS,
-                         f"At α = 0 the largest increase of any wheel's max |Z_u| over σ = "
-                         f"{_sig(base)} is {d:.1e} m: the curves for all σ coincide." + plane))
+def claim_16_fig11_regions_agree(sw: _Sweep) -> Claim | None:
+    """Fig. 11: low-displacement regions are low-acceleration regions."""
+    R, M, have_maps = sw.R, sw.M, sw.have_maps
+    if not have_maps or "a_z_s_rms" not in R.stats:
+        return None
+    from scipy.stats import spearmanr
+    rho, jac = {}, {}
+    for s in [0.0] + SIG:
+        za, zz = M.z("a_z_s_rms", s), M.z("z_s_max", s)
+        rho[s] = float(spearmanr(za.ravel(), zz.ravel()).statistic)
+        la, lz = za <= np.quantile(za, 0.25), zz <= np.quantile(zz, 0.25)
+        jac[s] = float((la & lz).sum() / (la | lz).sum())
+    return Claim(16, "11", "The regions of smaller displacement are also the regions of less "
+                 "acceleration.", HOLDS if min(rho.values()) > 0.5 else FAILS,
+                 "Rank correlation of the max |Z_s| and RMS Z̈_s maps: "
+                 + ", ".join(f"σ = {_sig(s)}: {v:.2f}" for s, v in rho.items())
+                 + "; overlap (Jaccard) of their lowest quartiles: "
+                 + ", ".join(f"{_sig(s)}: {v:.2f}" for s, v in jac.items()) + ".")
 
-    # -- Fig. 11 --------------------------------------------------------------
-    if have_maps and "a_z_s_rms" in R.stats:
-        cs = {s: _compare(M, "a_z_s_rms", s) for s in SIG}
-        ok = all(c["mean_change"] < 0 and c["frac_lower"] > 0.5 for c in cs.values())
-        out.append(Claim(15, "11", "The bar reduces the chassis acceleration (RMS of Z̈_s): more "
-                         "comfort.", PARTLY if ok else FAILS,
-                         f"Against σ = 0 (mean {cs[1.0]['mean0']:.2f} m/s²): "
-                         + "; ".join(f"σ = {_sig(s)}: mean {_chg(c['mean_change'])}, median cell "
-                                     f"{_chg(c['median_ratio'] - 1)}, lower at {_pct(c['frac_lower'])} of the cells"
-                                     for s, c in cs.items())
-                         + f". The worst cell stays {cs[2.0]['max']:.2f} m/s² for every σ "
-                         "(α = 0, β = 0: all wheels in phase, bar idle).",
-                         "A small reduction in the mean, none at the worst case."))
-        from scipy.stats import spearmanr
-        rho, jac = {}, {}
-        for s in [0.0] + SIG:
-            za, zz = M.z("a_z_s_rms", s), M.z("z_s_max", s)
-            rho[s] = float(spearmanr(za.ravel(), zz.ravel()).statistic)
-            la, lz = za <= np.quantile(za, 0.25), zz <= np.quantile(zz, 0.25)
-            jac[s] = float((la & lz).sum() / (la | lz).sum())
-        out.append(Claim(16, "11", "The regions of smaller displacement are also the regions of less "
-                         "acceleration.", HOLDS if min(rho.values()) > 0.5 else FAILS,
-                         "Rank correlation of the max |Z_s| and RMS Z̈_s maps: "
-                         + ", ".join(f"σ = {_sig(s)}: {v:.2f}" for s, v in rho.items())
-                         + "; overlap (Jaccard) of their lowest quartiles: "
-                         + ", ".join(f"{_sig(s)}: {v:.2f}" for s, v in jac.items()) + "."))
 
-    # -- Conclusions ----------------------------------------------------------
-    if have_maps:
-        zs = {s: float(M.z("z_s_max", s).max()) for s in [0.0] + SIG}
-        ph = {s: float(M.z("phi_max", s).max()) for s in [0.0] + SIG}
-        med = {s: _compare(M, "phi_max", s)["median_ratio"] for s in SIG}
-        th0 = float(M.z("theta_max", 0.0).mean()) if "theta_max" in R.stats else math.nan
-        th_up = [s for s in R.sigmas() if s > 0 and R.has_map(s) and "theta_max" in R.stats
-                 and float(M.z("theta_max", s).mean()) > th0]
-        zmean = {s: _compare(M, "z_s_max", s)["mean_change"] for s in SIG}
-        ok = all(zs[s] < zs[0.0] and ph[s] < ph[0.0] for s in SIG)
-        out.append(Claim(17, "concl.", "The bar increases the vehicle's stability for alternate "
-                         "excitations (α, β), seen in the vertical displacement and the roll.",
-                         PARTLY if ok else FAILS,
-                         "Worst cell of max |Z_s|: " + ", ".join(f"σ = {_sig(s)}: {_mm(v)}" for s, v in zs.items())
-                         + "; worst max |φ|: " + ", ".join(f"{_sig(s)}: {_deg(v)}" for s, v in ph.items())
-                         + "; median cell of max |φ| against σ = 0: "
-                         + ", ".join(f"{_sig(s)}: {_chg(v - 1)}" for s, v in med.items())
-                         + ". No run diverged. Nothing changes at α = 0.",
-                         f"The median roll falls by {_pct(1 - max(med.values()))} or more; the worst heave "
-                         f"falls by {_pct(1 - zs[1.0] / zs[0.0])} (σ = 100 %) to {_pct(1 - zs[2.0] / zs[0.0])} "
-                         f"(σ = 200 %) but the mean heave only by {_pct(-zmean[1.0])} to {_pct(-zmean[2.0])}"
-                         + (f"; the mean pitch is higher than without bar at σ = "
-                            f"{', '.join(_sig(s) for s in th_up)}" if th_up else "")
-                         + " (table of means below)."))
-        cf = [_compare(M, w, 1.0) for w in wheels]
-        up = max(c["mean_change"] for c in cf)
-        out.append(Claim(18, "concl.", "The bar transfers energy to the wheels.",
-                         HOLDS if up > 0 else FAILS,
-                         "If it did, the wheels would move more; instead at σ = 100 % the mean max "
-                         "|Z_u| changes by " + ", ".join(f"{c} {_chg(x['mean_change'])}" for c, x in zip(CORNERS, cf))
-                         + " against σ = 0.",
-                         "The wheel displacement is the only wheel quantity in the statistics; "
-                         "no energy flow was computed."))
-    if contact is not None and len(contact):
-        out.append(_contact_claim(contact))
-    else:
-        out.append(Claim(19, "concl.", "There is always a wheel in contact with the ground.", NA,
-                         "The ground-contact check (contact/) was not run."))
-    return out
+def claim_17_stability(sw: _Sweep) -> Claim | None:
+    """Conclusion: the bar raises stability for alternate excitations."""
+    R, M, have_maps = sw.R, sw.M, sw.have_maps
+    if not have_maps:
+        return None
+    zs = {s: float(M.z("z_s_max", s).max()) for s in [0.0] + SIG}
+    ph = {s: float(M.z("phi_max", s).max()) for s in [0.0] + SIG}
+    med = {s: _compare(M, "phi_max", s)["median_ratio"] for s in SIG}
+    th0 = float(M.z("theta_max", 0.0).mean()) if "theta_max" in R.stats else math.nan
+    th_up = [s for s in R.sigmas() if s > 0 and R.has_map(s) and "theta_max" in R.stats
+             and float(M.z("theta_max", s).mean()) > th0]
+    zmean = {s: _compare(M, "z_s_max", s)["mean_change"] for s in SIG}
+    ok = all(zs[s] < zs[0.0] and ph[s] < ph[0.0] for s in SIG)
+    return Claim(17, "concl.", "The bar increases the vehicle's stability for alternate "
+                 "excitations (α, β), seen in the vertical displacement and the roll.",
+                 PARTLY if ok else FAILS,
+                 "Worst cell of max |Z_s|: " + ", ".join(f"σ = {_sig(s)}: {_mm(v)}" for s, v in zs.items())
+                 + "; worst max |φ|: " + ", ".join(f"{_sig(s)}: {_deg(v)}" for s, v in ph.items())
+                 + "; median cell of max |φ| against σ = 0: "
+                 + ", ".join(f"{_sig(s)}: {_chg(v - 1)}" for s, v in med.items())
+                 + ". No run diverged. Nothing changes at α = 0.",
+                 f"The median roll falls by {_pct(1 - max(med.values()))} or more; the worst heave "
+                 f"falls by {_pct(1 - zs[1.0] / zs[0.0])} (σ = 100 %) to {_pct(1 - zs[2.0] / zs[0.0])} "
+                 f"(σ = 200 %) but the mean heave only by {_pct(-zmean[1.0])} to {_pct(-zmean[2.0])}"
+                 + (f"; the mean pitch is higher than without bar at σ = "
+                    f"{', '.join(_sig(s) for s in th_up)}" if th_up else "")
+                 + " (table of means below).")
+
+
+def claim_18_energy_to_wheels(sw: _Sweep) -> Claim | None:
+    """Conclusion: the bar transfers energy to the wheels."""
+    M, wheels, have_maps = sw.M, sw.wheels, sw.have_maps
+    if not have_maps:
+        return None
+    cf = [_compare(M, w, 1.0) for w in wheels]
+    up = max(c["mean_change"] for c in cf)
+    return Claim(18, "concl.", "The bar transfers energy to the wheels.",
+                 HOLDS if up > 0 else FAILS,
+                 "If it did, the wheels would move more; instead at σ = 100 % the mean max "
+                 "|Z_u| changes by " + ", ".join(f"{c} {_chg(x['mean_change'])}" for c, x in zip(CORNERS, cf))
+                 + " against σ = 0.",
+                 "The wheel displacement is the only wheel quantity in the statistics; "
+                 "no energy flow was computed.")
+
+
+def claim_19_ground_contact(sw: _Sweep) -> Claim:
+    """Conclusion: with the bar a wheel always touches the ground (contact/)."""
+    if sw.contact is not None and len(sw.contact):
+        return _contact_claim(sw.contact)
+    return Claim(19, "concl.", "There is always a wheel in contact with the ground.", NA,
+                 "The ground-contact check (contact/) was not run.")
+
+
+CLAIMS = [
+    claim_01_fig2_sigma_at_alpha0,
+    claim_02_fig3_beta_at_alpha0,
+    claim_03_fig3_heave_reduced,
+    claim_04_fig4_roll_moves_out,
+    claim_05_fig4_small_roll_grows,
+    claim_06_fig5_alpha0_reduced,
+    claim_07_fig6_wheels_alike,
+    claim_08_fig6_centre_large,
+    claim_09_fig7_wheels_reduced_100,
+    claim_10_fig8_wheels_reduced_150,
+    claim_11_fig9_low_regions_grow,
+    claim_12_fig9_antagonistic,
+    claim_13_fig10_symmetric,
+    claim_14_fig10_more_with_bar,
+    claim_15_fig11_comfort,
+    claim_16_fig11_regions_agree,
+    claim_17_stability,
+    claim_18_energy_to_wheels,
+    claim_19_ground_contact,
+]
+"""One function per claim of the paper, in the order of the report."""
+
+
+def claims(R: Results, contact: Results | None, settle: Results | None):
+    """The claims that the results can test, in the order of CLAIMS."""
+    sw = _Sweep(R, contact, settle)
+    return [c for c in (f(sw) for f in CLAIMS) if c is not None]
 
 
 def _contact_claim(C: Results):
