@@ -183,3 +183,20 @@ def test_user_errors_are_their_own_class(fmu_path, tmp_path):
     assert p.returncode == 2, p
     assert p.stderr.strip() == "error: --set no_such_parameter: the FMU has no variable named " \
                                "'no_such_parameter'", p.stderr
+
+
+def test_failed_points_give_status_1_with_count_and_first_message(fmu_path, tmp_path):
+    # RK4 at a 0.5 s step diverges: the FMU fails every point in fmi2DoStep
+    cmd = [sys.executable, str(SWEEP), "run", "--fmu", str(fmu_path), "--sigma", "0,1", "--alpha", "0",
+           "--beta", "0", "--serial", "--quiet", "--set", "solver=1", "--set", "rk4_step=0.5",
+           "--out", str(tmp_path)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert p.returncode == 1, p
+    line = next(x for x in p.stderr.splitlines() if x.startswith("error: "))
+    assert line.startswith("error: run: 2 of 2 points failed; the first: point sigma=0 alpha=0 "
+                           "beta=0 on "), p.stderr
+    assert "the solution is no longer finite" in line, line
+    with open(tmp_path / "results.csv", newline="") as fh:
+        status = [r["status"] for r in csv.DictReader(fh)]
+    assert status == ["error", "error"]
+    assert read_rows(tmp_path / "results.csv") == []    # failed rows do not count as done

@@ -1,4 +1,9 @@
-"""Command line of the paper sweep tool (examples/paper/sweep.py)."""
+"""Command line of the paper sweep tool (examples/paper/sweep.py).
+
+Exit status: 0 when every point is ok; 1 when any point failed (the count
+and the first failure's message on stderr); 2 on a user error, before any
+point runs; 130 on Ctrl-C.
+"""
 
 from __future__ import annotations
 
@@ -180,6 +185,10 @@ def _run(args, points, cfg: SweepConfig, label, out=None):
 
 
 def _print_summary(s):
+    if s["failed"]:
+        print(f"error: {s['label']}: {s['failed']} of {s['points'] - s['skipped']} points "
+              f"failed; the first: {s['first_failure']}. Run the same command again to rerun "
+              f"the failed points.", file=sys.stderr)
     if s["run"] == 0 and s["failed"] == 0:
         print(f"{s['label']}: nothing to run ({s['skipped']} points already done)")
         return
@@ -216,28 +225,38 @@ def settle_points():
     return E.grid(CONTACT_SIGMAS, SETTLE_ANGLES, SETTLE_ANGLES)
 
 
+def _status(*summaries):
+    """Exit status: 0 when every point is ok, 1 when any point failed."""
+    return 1 if any(s["failed"] for s in summaries) else 0
+
+
 def cmd_run(args):
     alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
     betas = args.beta if args.beta is not None else E.angles(args.beta_step)
-    _run(args, E.grid(args.sigma, alphas, betas), _config(args, args.stats), "run")
+    return _status(_run(args, E.grid(args.sigma, alphas, betas), _config(args, args.stats), "run"))
 
 
 def cmd_paper(args):
     main, lines = paper_points()
-    _run(args, main + lines, _config(args, STATS), "paper")
+    done = [_run(args, main + lines, _config(args, STATS), "paper")]
     out = Path(args.out)
     from .worker import CONTACT
-    _run(args, contact_points(), _config(args, CONTACT, Mode.CONTACT), "contact",
-         out=out / "contact")
+    done.append(_run(args, contact_points(), _config(args, CONTACT, Mode.CONTACT), "contact",
+                     out=out / "contact"))
     settle = SweepConfig(tolerance=args.tolerance, stop_time=SETTLE_STOP,
                          overrides={**{k: v for k, v in args.overrides if k != "stats_t_start"},
                                     "stats_t_start": SETTLE_T_START}, stats=STATS)
-    _run(args, settle_points(), settle, "settle", out=out / "settle")
+    done.append(_run(args, settle_points(), settle, "settle", out=out / "settle"))
     from . import figures
     for p in figures.make_all(out):
         print(f"figure: {p}")
     from . import report
     print(f"report: {report.write(out)}")
+    if _status(*done):
+        print("error: paper: " + ", ".join(f"{s['failed']} {s['label']} points" for s in done
+                                           if s["failed"])
+              + " failed; the figures and report.md leave them out", file=sys.stderr)
+    return _status(*done)
 
 
 def cmd_figures(args):
@@ -299,6 +318,7 @@ def cmd_bench(args):
             runs = []
     runs.append(rec)
     Path(args.json).write_text(json.dumps(runs, indent=2) + "\n")
+    return _status(s)
 
 
 def cmd_cost(args):
@@ -313,11 +333,10 @@ def cmd_cost(args):
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
-         "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args)
+        return {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
+                "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args) or 0
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
-    return 0

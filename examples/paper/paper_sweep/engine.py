@@ -98,7 +98,7 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
     summary = {"label": label, "points": len(points), "skipped": len(points) - len(todo),
                "run": 0, "failed": 0, "tolerance": cfg.tolerance,
                "stop_time": cfg.stop_time, "overrides": dict(cfg.overrides),
-               "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
+               "first_failure": None, "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
                "loadavg_before": _loadavg()}
     note = (f"{label}: {len(points)} points, {summary['skipped']} already in {store.path}, "
             f"{len(todo)} to run")
@@ -168,10 +168,9 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
                     except UserError:
                         raise
                     except Exception as e:   # noqa: BLE001 - a lost task fails its points only
-                        summary["failed"] += sizes[fut.key]
-                        bar.update(sizes[fut.key], summary["failed"])
-                        print(f"\n{label}: a task of {sizes[fut.key]} points failed: "
-                              f"{type(e).__name__}: {e}", file=sys.stderr)
+                        n = sizes[fut.key]
+                        _failed(summary, n, f"a task of {n} points: {type(e).__name__}: {e}", bar)
+                        bar.update(n, summary["failed"])
                         continue
                     finally:
                         fut.release()
@@ -217,20 +216,34 @@ def _accepts_n_workers(client):
         return False
 
 
+SHOWN_FAILURES = 10
+"""Failures printed one by one as they come; the rest are only counted."""
+
+
+def _failed(summary, n, text, bar):
+    """Count n failed points; keep the first failure's text; print the first few."""
+    if summary["first_failure"] is None:
+        summary["first_failure"] = text
+    shown = summary["failed"] < SHOWN_FAILURES
+    summary["failed"] += n
+    if shown:
+        msg = f"failed: {text}"
+        if summary["failed"] >= SHOWN_FAILURES:
+            msg += f"\n(further failures are counted, not shown; results.csv has each message)"
+        if bar.bar is not None:
+            bar.bar.write(msg, file=sys.stderr)
+        else:
+            print(msg, file=sys.stderr)
+
+
 def _account(summary, store, rows, bar):
     ok = store.append(rows)
-    bad = len(rows) - ok
     summary["run"] += ok
-    summary["failed"] += bad
     summary["_fmu_ms"] += sum(r.get("fmu_ms", 0.0) for r in rows if r.get("status") == "ok")
     summary["_fmu_cpu_ms"] += sum(r.get("fmu_cpu_ms", 0.0) for r in rows if r.get("status") == "ok")
-    if bad:
-        for r in rows:
-            if r.get("status") != "ok":
-                bar_msg = (f"point sigma={r['sigma']:g} alpha={r['alpha']:g} beta={r['beta']:g} "
-                           f"failed: {r.get('message', '')}")
-                if bar.bar is not None:
-                    bar.bar.write(bar_msg, file=sys.stderr)
-                else:
-                    print(bar_msg, file=sys.stderr)
+    for r in rows:
+        if r.get("status") != "ok":
+            _failed(summary, 1, f"point sigma={r['sigma']:g} alpha={r['alpha']:g} "
+                                f"beta={r['beta']:g} on {r.get('worker', '?')}: "
+                                f"{r.get('message', '')}", bar)
     bar.update(len(rows), summary["failed"])
