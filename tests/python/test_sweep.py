@@ -200,3 +200,26 @@ def test_failed_points_give_status_1_with_count_and_first_message(fmu_path, tmp_
         status = [r["status"] for r in csv.DictReader(fh)]
     assert status == ["error", "error"]
     assert read_rows(tmp_path / "results.csv") == []    # failed rows do not count as done
+
+
+@pytest.mark.parametrize("option, message", [
+    (["--set", "k_bar_front=3e5"],
+     "error: --set k_bar_front: the FMU has no variable named 'k_bar_front'"),
+    (["--set", "k_bar=3e5"],
+     "error: --set k_bar: k_bar is not a settable parameter (calculatedParameter)"),
+    (["--set", "stats_t_start=-1"],
+     "error: --set stats_t_start: stats_t_start = -1 s is out of range: it must be >= 0 s"),
+    (["--sigma", "0,-0.5"], "error: --sigma -0.5: sigma = -0.5 is out of range: it must be >= 0"),
+    (["--set", "solver=2"], "error: --set solver: solver = 2 is out of range: it must be in [0, 1]"),
+    (["--set", "m_s=0"], "error: the FMU refuses this configuration: fmi2ExitInitializationMode: "
+                         "m_s = 0.0 is invalid: must be finite and > 0"),
+])
+def test_user_error_stops_before_any_run(fmu_path, tmp_path, option, message):
+    # nothing listens on port 9 of 127.0.0.1: had the tool gone as far as the
+    # cluster, it would have failed otherwise (and only after its 30 s timeout)
+    out = tmp_path / "out"
+    cmd = [sys.executable, str(SWEEP), "run", "--fmu", str(fmu_path), "--sigma", "0", "--alpha", "0",
+           "--beta", "0", *option, "--scheduler", "tcp://127.0.0.1:9", "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=25, cwd=REPO)
+    assert (p.returncode, p.stderr.strip()) == (2, message), p
+    assert not out.exists()

@@ -16,7 +16,7 @@ from pathlib import Path
 from . import STATS
 from . import engine as E
 from .config import Execution, Mode, SweepConfig
-from .errors import ParameterError, UserError
+from .errors import UserError
 
 
 
@@ -144,27 +144,6 @@ def parser():
     return ap
 
 
-def _check_fmu(path):
-    if not Path(path).is_file():
-        raise UserError(f"{path} not found; build it with `cargo xtask bundle`")
-
-
-def _check_overrides(fmu, overrides, stats=()):
-    from fmpy import read_model_description
-    md = read_model_description(str(fmu))
-    v = {x.name: x for x in md.modelVariables}
-    for n in overrides:
-        if n not in v:
-            raise ParameterError(f"--set {n}: the FMU has no variable named {n!r}")
-        if v[n].causality != "parameter" or v[n].variability not in ("fixed", "tunable"):
-            raise ParameterError(f"--set {n}: {n} is not a settable parameter ({v[n].causality})")
-        if n in ("sigma", "road_alpha", "road_beta"):
-            raise ParameterError(f"--set {n}: {n} is swept; use the grid options")
-    for n in stats:
-        if n not in v or v[n].causality != "output" or v[n].type != "Real":
-            raise ParameterError(f"--stats {n}: not a Real output of the FMU")
-
-
 def _config(args, stats, mode=Mode.STATS):
     return SweepConfig(tolerance=args.tolerance, stop_time=args.stop_time,
                        overrides=dict(args.overrides), stats=stats, mode=mode)
@@ -177,8 +156,6 @@ def _execution(args, fresh=None):
 
 
 def _run(args, points, cfg: SweepConfig, label, out=None):
-    _check_fmu(args.fmu)
-    _check_overrides(args.fmu, cfg.overrides, cfg.stats if cfg.mode is Mode.STATS else ())
     s = E.run_points(points, cfg, out or args.out, args.fmu, _execution(args), label=label)
     _print_summary(s)
     return s
@@ -274,7 +251,6 @@ def cmd_bench(args):
     import os
     import platform
     main, _ = paper_points()
-    _check_fmu(args.fmu)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
     t0 = time.perf_counter()
     s = E.run_points(main, _config(args, STATS), args.out, args.fmu,
@@ -323,7 +299,8 @@ def cmd_bench(args):
 
 def cmd_cost(args):
     from . import cost
-    _check_fmu(args.fmu)
+    from .checks import check_fmu
+    check_fmu(args.fmu)
     res = cost.measure(args.fmu, args.tolerances, args.points, args.stop_time,
                        args.reference_tolerance)
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)

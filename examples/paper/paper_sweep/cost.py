@@ -25,7 +25,7 @@ def measure(fmu, tolerances, n_points, stop_time=20.0, ref_tol=None):
     data = Path(fmu).read_bytes()
     sha = W.fmu_digest(data)
     pts = sample_points(n_points)
-    runner = W.Runner(W._extracted(data, sha), "cost")
+    runner = W.Runner(W.extracted(data, sha), "cost")
     out = {"points": len(pts), "stop_time": stop_time, "fmu_sha256": sha, "runs": []}
 
     def sweep(tol):

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from . import worker as W
+from .checks import check
 from .config import Execution, SweepConfig
 from .errors import UserError
 from .store import Store, key
@@ -85,9 +86,11 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
                label="run"):
     """Run every point of ``points`` not already finished in ``out``, with
     ``cfg``, where ``ex`` says.  Returns a summary dict (points asked,
-    skipped, run, failed, wall times, rate).
+    skipped, run, failed, wall times, rate).  A configuration the FMU does
+    not take raises a ParameterError before anything runs or is written.
     """
     t_begin = time.perf_counter()
+    check(fmu_path, cfg, points)
     fmu_bytes = Path(fmu_path).read_bytes()
     sha = W.fmu_digest(fmu_bytes)
     cfg = cfg.with_fmu(sha)

@@ -58,7 +58,7 @@ def fmu_digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _extracted(fmu, sha: str) -> str:
+def extracted(fmu, sha: str) -> str:
     """Folder holding the extracted FMU (extracted once per machine and FMU build)."""
     st = _state()
     with st.lock:
@@ -155,6 +155,14 @@ class Runner:
             s.setBoolean([vr for vr, _ in set_.boolean], [x for _, x in set_.boolean])
         s.setReal(self._swept, [float(sigma), float(alpha), float(beta)])
         s.exitInitializationMode()
+
+    def check(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
+        """Initialize for one point without running it (the FMU checks the
+        parameters in exitInitializationMode), then reset."""
+        try:
+            self.start(cfg, sigma, alpha, beta)
+        finally:
+            self.slave.reset()
 
     def run(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
         """One point: (statistics, [nfev, steps], (wall s, CPU s of this thread))."""
@@ -266,7 +274,7 @@ def _runner(fmu, sha: str) -> Runner:
     key = (sha, threading.get_ident())
     r = st.runners.get(key)
     if r is None:
-        d = _extracted(fmu, sha)
+        d = extracted(fmu, sha)
         r = Runner(d, instance_name=f"sweep{len(st.runners)}")
         st.runners[key] = r
     return r
