@@ -223,3 +223,31 @@ def test_user_error_stops_before_any_run(fmu_path, tmp_path, option, message):
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=25, cwd=REPO)
     assert (p.returncode, p.stderr.strip()) == (2, message), p
     assert not out.exists()
+
+
+def test_a_second_store_on_the_same_folder_is_refused(tmp_path):
+    import os
+    import signal
+    from paper_sweep.errors import SweepLocked, UserError
+    cfg = SweepConfig(stats=STATS, fmu_sha256="x")
+    first = Store(tmp_path, cfg)
+    with pytest.raises(SweepLocked, match=rf"another sweep is writing to .*pid {os.getpid()} on "):
+        Store(tmp_path, cfg)
+    first.close()
+    Store(tmp_path, cfg).close()             # released by close()
+    assert issubclass(SweepLocked, UserError)
+    # a holder that is killed leaves no stale lock: the kernel drops a flock
+    # with its process
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from paper_sweep.config import SweepConfig; "
+         "from paper_sweep.store import Store; Store(sys.argv[1], SweepConfig(fmu_sha256='x')); "
+         "print('locked', flush=True); time.sleep(120)", str(tmp_path)],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(SweepLocked, match=rf"pid {holder.pid} on "):
+            Store(tmp_path, cfg)
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait(timeout=30)
+    Store(tmp_path, cfg).close()

@@ -8,6 +8,8 @@ Layout of the output folder::
     sweep.json    the configuration the rows were made with (FMU digest,
                   tolerance, stop time, overrides, statistics)
     runs.json     one entry per `run` (points, wall time, rate), for the report
+    sweep.lock    held (flock) by the sweep writing to the folder; it names
+                  that sweep's process
 
 A row counts as finished only when its last field, ``status``, reads ``ok``:
 a line cut short by an interruption, or a point that failed, is dropped when
@@ -21,10 +23,13 @@ import csv
 import json
 import math
 import os
+import socket
+import sys
+import time
 from pathlib import Path
 
 from .config import SweepConfig
-from .errors import ConfigMismatch
+from .errors import ConfigMismatch, SweepLocked
 
 TAIL = ["solver_nfev", "solver_steps", "fmu_ms", "fmu_cpu_ms", "worker", "message", "status"]
 KEYS = ["sigma", "alpha", "beta"]
@@ -44,10 +49,50 @@ def _fmt(v):
     return "" if v is None else str(v)
 
 
+class FolderLock:
+    """An exclusive flock on ``<folder>/sweep.lock``, held while a sweep writes
+    there.  The kernel drops it when the process ends, however it ends, so a
+    killed sweep leaves no stale lock; the file's text names the holder."""
+
+    def __init__(self, folder: Path):
+        import fcntl
+        self.path = folder / "sweep.lock"
+        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(self._fd, 4096, 0).decode("utf-8", "replace").strip()
+            os.close(self._fd)
+            self._fd = None
+            raise SweepLocked(
+                f"another sweep is writing to {folder} ({holder or 'holder unknown'}); "
+                f"wait for it to finish or stop it, or use another --out") from None
+        os.ftruncate(self._fd, 0)
+        os.pwrite(self._fd, (f"pid {os.getpid()} on {socket.gethostname()}, since "
+                             f"{time.strftime('%Y-%m-%d %H:%M:%S')}: "
+                             f"{' '.join(sys.argv[:1] + sys.argv[1:2])}\n").encode(), 0)
+
+    def release(self):
+        if self._fd is not None:
+            os.close(self._fd)      # closing the descriptor drops the flock
+            self._fd = None
+
+
 class Store:
+    """results.csv, sweep.json and runs.json of one output folder, locked
+    from opening to close()."""
+
     def __init__(self, folder, config: SweepConfig, fresh: bool = False):
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
+        self.lock = FolderLock(self.folder)
+        try:
+            self._open(config, fresh)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _open(self, config: SweepConfig, fresh: bool):
         self.path = self.folder / "results.csv"
         self.meta = self.folder / "sweep.json"
         self.config = config
@@ -99,6 +144,7 @@ class Store:
     def close(self):
         if not self._fh.closed:
             self._fh.close()
+        self.lock.release()
 
     def log_run(self, entry: dict):
         p = self.folder / "runs.json"
