@@ -251,3 +251,17 @@ def test_a_second_store_on_the_same_folder_is_refused(tmp_path):
         holder.send_signal(signal.SIGKILL)
         holder.wait(timeout=30)
     Store(tmp_path, cfg).close()
+
+
+def test_a_worker_that_cannot_load_the_fmu_fails_its_points_with_the_reason(fmu_path, tmp_path,
+                                                                          monkeypatch):
+    from paper_sweep import worker
+    (tmp_path / "a_file").write_text("")
+    monkeypatch.setenv(worker.DIR_VARIABLE, str(tmp_path / "a_file" / "fmu"))
+    # a digest of its own, so that no extraction of another test is reused
+    rows = worker.run_chunk(fmu_path.read_bytes(), "cannot-load", SweepConfig(),
+                            [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    assert [r["status"] for r in rows] == ["error", "error"]
+    for r in rows:
+        assert r["message"].startswith(f"{worker.LOAD_FAILURE} (FMU folder {tmp_path}/a_file/fmu): "
+                                       f"NotADirectoryError"), r["message"]

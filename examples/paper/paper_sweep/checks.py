@@ -81,7 +81,11 @@ def _check_value(what, var, value):
 def _check_initialization(fmu_path, cfg: SweepConfig, point):
     data = Path(fmu_path).read_bytes()
     sha = W.fmu_digest(data)
-    runner = W.Runner(W.extracted(data, sha), "check")
+    try:
+        runner = W.Runner(W.extracted(data, sha), "check")
+    except Exception as e:   # noqa: BLE001 - this process cannot load the FMU
+        raise UserError(f"cannot load the FMU in this process (FMU folder {W.extract_root()}): "
+                        f"{type(e).__name__}: {e}") from None
     try:
         runner.check(cfg, *point)
     except UserError:

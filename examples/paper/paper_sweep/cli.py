@@ -162,6 +162,9 @@ def _run(args, points, cfg: SweepConfig, label, out=None):
 
 
 def _print_summary(s):
+    for worker, w in s.get("load_failures", {}).items():
+        print(f"error: {s['label']}: worker {worker} cannot load the FMU; {w['points']} points "
+              f"failed there: {w['reason']}", file=sys.stderr)
     if s["failed"]:
         print(f"error: {s['label']}: {s['failed']} of {s['points'] - s['skipped']} points "
               f"failed; the first: {s['first_failure']}. Run the same command again to rerun "

@@ -101,7 +101,7 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
     summary = {"label": label, "points": len(points), "skipped": len(points) - len(todo),
                "run": 0, "failed": 0, "tolerance": cfg.tolerance,
                "stop_time": cfg.stop_time, "overrides": dict(cfg.overrides),
-               "first_failure": None, "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
+               "first_failure": None, "load_failures": {}, "fmu_sha256": sha, "_fmu_ms": 0.0, "_fmu_cpu_ms": 0.0,
                "loadavg_before": _loadavg()}
     note = (f"{label}: {len(points)} points, {summary['skipped']} already in {store.path}, "
             f"{len(todo)} to run")
@@ -245,6 +245,10 @@ def _account(summary, store, rows, bar):
     summary["_fmu_ms"] += sum(r.get("fmu_ms", 0.0) for r in rows if r.get("status") == "ok")
     summary["_fmu_cpu_ms"] += sum(r.get("fmu_cpu_ms", 0.0) for r in rows if r.get("status") == "ok")
     for r in rows:
+        if r.get("message", "").startswith(W.LOAD_FAILURE):
+            w = summary["load_failures"].setdefault(r.get("worker", "?"),
+                                                    {"points": 0, "reason": r["message"]})
+            w["points"] += 1
         if r.get("status") != "ok":
             _failed(summary, 1, f"point sigma={r['sigma']:g} alpha={r['alpha']:g} "
                                 f"beta={r['beta']:g} on {r.get('worker', '?')}: "

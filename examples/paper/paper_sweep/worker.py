@@ -4,7 +4,7 @@ This module has no Dask dependency: ``run_chunk`` is the task that the Dask
 workers execute, and it is also what the serial mode and the tests call.
 
 A worker process extracts the FMU once (into a folder keyed by the FMU's
-SHA-256), instantiates one ``fmpy.fmi2.FMU2Slave`` per thread, and between
+SHA-256, under $FULLCAR_SWEEP_DIR or the system temp folder), instantiates one ``fmpy.fmi2.FMU2Slave`` per thread, and between
 points only calls ``fmi2Reset``.  Every point starts with the same sequence
 (``Runner.start``)::
 
@@ -41,6 +41,10 @@ _STATE_MODULE = "_fullcar_paper_sweep_state"
 SWEPT = ("sigma", "road_alpha", "road_beta")
 CONTACT = ["off_fl", "off_fr", "off_rl", "off_rr", "all_off", "min_contact", "tension_max"]
 COUNTERS = ("solver_nfev", "solver_steps")
+DIR_VARIABLE = "FULLCAR_SWEEP_DIR"
+"""Environment variable: the folder a worker extracts the FMU into."""
+LOAD_FAILURE = "cannot load the FMU on this worker"
+"""Start of the message of the points a worker could not load the FMU for."""
 
 
 def _state():
@@ -58,6 +62,11 @@ def fmu_digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def extract_root() -> str:
+    """$FULLCAR_SWEEP_DIR, else the system temp folder."""
+    return os.environ.get(DIR_VARIABLE) or tempfile.gettempdir()
+
+
 def extracted(fmu, sha: str) -> str:
     """Folder holding the extracted FMU (extracted once per machine and FMU build)."""
     st = _state()
@@ -65,11 +74,13 @@ def extracted(fmu, sha: str) -> str:
         d = st.dirs.get(sha)
         if d and os.path.isdir(d):
             return d
-        final = os.path.join(tempfile.gettempdir(), f"fullcar_sweep_{sha[:20]}")
+        root = extract_root()
+        os.makedirs(root, exist_ok=True)
+        final = os.path.join(root, f"fullcar_sweep_{sha[:20]}")
         if not os.path.isfile(os.path.join(final, "modelDescription.xml")):
             import io
             import zipfile
-            tmp = tempfile.mkdtemp(prefix="fullcar_sweep_tmp_")
+            tmp = tempfile.mkdtemp(prefix="fullcar_sweep_tmp_", dir=root)
             src = io.BytesIO(fmu) if isinstance(fmu, (bytes, bytearray)) else fmu
             with zipfile.ZipFile(src) as z:
                 z.extractall(tmp)
@@ -292,17 +303,31 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
 
     ``fmu`` is the FMU's bytes (what the Dask client scatters to the workers)
     or a path to the .fmu; ``sha`` its SHA-256 (keys the extraction and the
-    instances).  A point whose FMU call fails gets status "error" and a message;
-    the instance is then rebuilt for the next point.  A UserError (an
-    override the FMU does not have) is raised: it stops the sweep.
+    instances).  A point whose FMU call fails gets status "error" and a
+    message; the instance is then rebuilt for the next point.  When the FMU
+    cannot be loaded here at all, every point of the chunk gets status
+    "error" and a message that starts with LOAD_FAILURE and says why.  A
+    UserError (an override the FMU does not have) is raised: it stops the
+    sweep.
     """
     import socket
     host = f"{socket.gethostname()}:{os.getpid()}"
     rows = []
+    load_error = None
     for sigma, alpha, beta in points:
-        row = {"sigma": float(sigma), "alpha": float(alpha), "beta": float(beta)}
+        row = {"sigma": float(sigma), "alpha": float(alpha), "beta": float(beta),
+               "status": "error", "worker": host}
         try:
-            r = _runner(fmu, sha)
+            if load_error is None:
+                r = _runner(fmu, sha)
+        except Exception as e:   # noqa: BLE001 - the reason goes into every row
+            load_error = (f"{LOAD_FAILURE} (FMU folder {extract_root()}): "
+                          f"{type(e).__name__}: {e}")
+        if load_error is not None:
+            row.update({n: float("nan") for n in cfg.stats}, message=load_error)
+            rows.append(row)
+            continue
+        try:
             if cfg.mode is Mode.CONTACT:
                 values, count, wall = r.run_contact(cfg, sigma, alpha, beta)
             else:
@@ -316,13 +341,10 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
         except UserError:
             raise
         except Exception as e:   # noqa: BLE001 - one bad point must not end the sweep
-            r = _state().runners.get((sha, threading.get_ident()))
-            log = " | ".join(r.messages[-3:]) if r is not None else ""
+            log = " | ".join(r.messages[-3:])
             _drop_runner(sha)
             row.update({n: float("nan") for n in cfg.stats})
-            row["status"] = "error"
             row["message"] = f"{type(e).__name__}: {e}" + (f" | FMU log: {log}" if log else "")
-        row["worker"] = host
         rows.append(row)
     return rows
 
