@@ -129,11 +129,9 @@ def run_points(points, cfg: SweepConfig, out, fmu_path, ex: Execution = Executio
         else:
             from dask.distributed import Client, LocalCluster, as_completed
             if ex.scheduler:
-                import cloudpickle
-                # the workers of a foreign cluster need not have this folder
-                # on their path: ship the task code by value
-                cloudpickle.register_pickle_by_value(W)
+                from .remote import check_cluster
                 client = Client(ex.scheduler, timeout="30s")
+                check_cluster(client, ex.scheduler)
                 info = client.scheduler_info(n_workers=-1) if _accepts_n_workers(client) \
                     else client.scheduler_info()
                 n_workers = sum(w.get("nthreads", 1) for w in info["workers"].values())

@@ -14,12 +14,10 @@ points only calls ``fmi2Reset``.  Every point starts with the same sequence
 
 then ``Runner.run`` takes one doStep(0, stop_time) and reads the statistics,
 ``Runner.run_contact`` steps through the window sampling the tire forces;
-both end with reset.
-
-The per-process state lives in a module object stashed in ``sys.modules``
-(not in this module's globals) so that it survives even when this module is
-shipped to a remote cluster by value (cloudpickle), where each task would
-otherwise get a fresh copy of the globals.
+both end with reset.  The workers import this module by name, so the
+package must be installed where they run (remote.check_cluster); the
+extracted FMU and the instances are globals of this module, kept from one
+task to the next.
 """
 
 from __future__ import annotations
@@ -27,16 +25,13 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
-import sys
 import tempfile
 import threading
 import time
-import types
 
 from .config import Mode, SweepConfig
 from .errors import ParameterError, UserError
 
-_STATE_MODULE = "_fullcar_paper_sweep_state"
 
 SWEPT = ("sigma", "road_alpha", "road_beta")
 CONTACT = ["off_fl", "off_fr", "off_rl", "off_rr", "all_off", "min_contact", "tension_max"]
@@ -47,15 +42,9 @@ LOAD_FAILURE = "cannot load the FMU on this worker"
 """Start of the message of the points a worker could not load the FMU for."""
 
 
-def _state():
-    st = sys.modules.get(_STATE_MODULE)
-    if st is None:
-        st = types.ModuleType(_STATE_MODULE)
-        st.lock = threading.Lock()
-        st.dirs = {}      # sha256 -> extracted folder
-        st.runners = {}   # (sha256, thread id) -> Runner
-        sys.modules[_STATE_MODULE] = st
-    return st
+_lock = threading.Lock()
+_dirs: dict = {}      # sha256 -> extracted folder
+_runners: dict = {}   # (sha256, thread id) -> Runner
 
 
 def fmu_digest(data: bytes) -> str:
@@ -69,9 +58,8 @@ def extract_root() -> str:
 
 def extracted(fmu, sha: str) -> str:
     """Folder holding the extracted FMU (extracted once per machine and FMU build)."""
-    st = _state()
-    with st.lock:
-        d = st.dirs.get(sha)
+    with _lock:
+        d = _dirs.get(sha)
         if d and os.path.isdir(d):
             return d
         root = extract_root()
@@ -88,7 +76,7 @@ def extracted(fmu, sha: str) -> str:
                 os.rename(tmp, final)
             except OSError:          # another process got there first
                 shutil.rmtree(tmp, ignore_errors=True)
-        st.dirs[sha] = final
+        _dirs[sha] = final
         return final
 
 
@@ -281,19 +269,17 @@ def _capturing_callbacks(sink: list):
 
 
 def _runner(fmu, sha: str) -> Runner:
-    st = _state()
     key = (sha, threading.get_ident())
-    r = st.runners.get(key)
+    r = _runners.get(key)
     if r is None:
         d = extracted(fmu, sha)
-        r = Runner(d, instance_name=f"sweep{len(st.runners)}")
-        st.runners[key] = r
+        r = Runner(d, instance_name=f"sweep{len(_runners)}")
+        _runners[key] = r
     return r
 
 
 def _drop_runner(sha: str):
-    st = _state()
-    r = st.runners.pop((sha, threading.get_ident()), None)
+    r = _runners.pop((sha, threading.get_ident()), None)
     if r is not None:
         r.close()
 
@@ -351,6 +337,5 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
 
 def release():
     """Free every instance of this process (tests and serial mode)."""
-    st = _state()
-    for key in list(st.runners):
-        st.runners.pop(key).close()
+    for key in list(_runners):
+        _runners.pop(key).close()
