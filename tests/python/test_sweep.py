@@ -265,3 +265,38 @@ def test_a_worker_that_cannot_load_the_fmu_fails_its_points_with_the_reason(fmu_
     for r in rows:
         assert r["message"].startswith(f"{worker.LOAD_FAILURE} (FMU folder {tmp_path}/a_file/fmu): "
                                        f"NotADirectoryError"), r["message"]
+
+
+def test_a_file_cut_anywhere_reads_as_its_complete_rows(tmp_path):
+    # what a client killed in the middle of an append leaves: the file cut at
+    # any byte of its last two rows (a quoted message with a newline and
+    # non-ASCII text, then an ok row); no partial row may come back as ok
+    cfg = SweepConfig(stats=["z_s_max", "phi_max"], fmu_sha256="x")
+    st = Store(tmp_path, cfg)
+    done = {"sigma": 0.0, "alpha": 0.0, "beta": 0.0, "z_s_max": 0.0123456789012345,
+            "phi_max": 1e-300, "status": "ok", "message": ""}
+    failed = {"sigma": 1.0, "alpha": 0.0, "beta": 0.0, "z_s_max": float("nan"), "phi_max": 2.5,
+              "status": "error", "message": "σ → diverged, \"twice\"\nsecond line"}
+    last = {"sigma": 2.0, "alpha": 350.0, "beta": 10.0, "z_s_max": 0.0987654321098765,
+            "phi_max": 3.25e-7, "solver_nfev": 123456.0, "status": "ok", "message": ""}
+    st.append([done])
+    size_before = (tmp_path / "results.csv").stat().st_size
+    st.append([failed, last])
+    st.close()
+    full = (tmp_path / "results.csv").read_bytes()
+    key_done, key_last = (0.0, 0.0, 0.0), (2.0, 350.0, 10.0)
+    for cut in range(size_before, len(full) + 1):
+        (tmp_path / "results.csv").write_bytes(full[:cut])
+        rows = {(r["sigma"], r["alpha"], r["beta"]): r for r in read_rows(tmp_path / "results.csv")}
+        assert key_done in rows and rows[key_done]["z_s_max"] == done["z_s_max"], cut
+        if key_last in rows:      # only when the row is whole, its newline aside
+            assert cut >= len(full) - 2, (cut, len(full), full[cut - 20:cut])
+            assert rows[key_last]["z_s_max"] == last["z_s_max"]
+            assert rows[key_last]["phi_max"] == last["phi_max"]
+        else:
+            assert cut < len(full) - 1, cut
+        assert len(rows) == 1 + (key_last in rows), (cut, rows.keys())
+        # reopening keeps the complete rows and drops the rest
+        Store(tmp_path, cfg).close()
+        again = read_rows(tmp_path / "results.csv")
+        assert len(again) == len(rows), cut

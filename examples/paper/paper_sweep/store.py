@@ -158,10 +158,12 @@ def read_rows(path, stats=None, only_ok=True):
 
     Lines with a missing or non-"ok" status, or an unparsable number, are
     skipped (``only_ok``).  Later duplicates of a point replace earlier ones.
+    A file cut anywhere (a killed client) reads as its complete rows: a cut
+    inside a multi-byte character is replaced, not an error.
     """
     path = Path(path)
     out = {}
-    with open(path, newline="", encoding="utf-8") as fh:
+    with open(path, newline="", encoding="utf-8", errors="replace") as fh:
         rd = csv.reader(fh)
         try:
             header = next(rd)
