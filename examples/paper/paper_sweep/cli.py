@@ -141,6 +141,13 @@ def parser():
     p.add_argument("--stop-time", type=float, default=20.0)
     p.add_argument("--json", default=str(DEFAULT_OUT / "cost.json"),
                    help="where to write the result (default out/paper/cost.json; read by report)")
+    p = sub.add_parser("overhead", help="per-point cost of distribution: serial, LocalCluster "
+                                        "and a localhost cluster of separate processes")
+    p.add_argument("--fmu", default=str(DEFAULT_FMU))
+    p.add_argument("--points", type=int, default=400, help="points of the paper grid (default 400)")
+    p.add_argument("--workers", type=int, default=2, help="workers of both clusters (default 2)")
+    p.add_argument("--json", default=str(DEFAULT_OUT / "overhead.json"),
+                   help="where to write the result (default out/paper/overhead.json)")
     return ap
 
 
@@ -310,11 +317,22 @@ def cmd_cost(args):
     Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
 
 
+def cmd_overhead(args):
+    from . import overhead
+    from .checks import check_fmu
+    check_fmu(args.fmu)
+    rows = overhead.measure(args.fmu, args.points, args.workers)
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+    return _status(*({"failed": r["failed"]} for r in rows))
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
         return {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
-                "bench": cmd_bench, "cost": cmd_cost}[args.cmd](args) or 0
+                "bench": cmd_bench, "cost": cmd_cost,
+                "overhead": cmd_overhead}[args.cmd](args) or 0
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
