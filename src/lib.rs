@@ -4,6 +4,7 @@
 //! Layers, each readable alone, each depending only on those above it:
 //! - [`model`]: the physics of docs/MODEL.md sections 1-3 (no FMI, no solver);
 //! - [`road`]: the square-wave road of paper Eq. 10 as the solver tracks it;
+//! - [`ride`]: the ISO 2631-1 W_k comfort weighting as a linear system;
 //! - [`solver`]: Dormand-Prince 5(4) with dense output, RK4, root finders
 //!   (no car);
 //! - [`sim`]: a run: model + road + solver + events + statistics (no FMI);
@@ -15,6 +16,7 @@
 pub use sim_base::blob;
 pub mod fmi;
 pub mod model;
+pub mod ride;
 pub mod road;
 pub mod sim;
 pub mod solver;

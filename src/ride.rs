@@ -1,0 +1,203 @@
+//! The ISO 2631-1 W_k frequency weighting of the body acceleration (the
+//! comfort metric of the ride statistics), as a linear system that the
+//! solver can integrate with the car's states.
+//!
+//! W_k is the product of four analogue sections, with w_i = 2 pi f_i:
+//!
+//! ```text
+//! high pass    s^2 / (s^2 + w1 s/Q1 + w1^2)                  f1 = 0.4 Hz, Q1 = 1/sqrt 2
+//! low pass     w2^2 / (s^2 + w2 s/Q1 + w2^2)                 f2 = 100 Hz
+//! transition   (s + w3) w4^2 / (w3 (s^2 + w4 s/Q4 + w4^2))   f3 = f4 = 12.5 Hz, Q4 = 0.63
+//! upward step  (s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2)  f5 = 2.37, f6 = 3.35 Hz, Q5 = Q6 = 0.91
+//! ```
+//!
+//! Each section is a second-order system in controllable canonical form
+//! (two states), driven by the output of the one before; the cascade has
+//! eight states and no direct feedthrough (the low pass has none). Its input
+//! is the body acceleration, its output the weighted acceleration.
+
+use std::f64::consts::{PI, SQRT_2};
+
+/// States of the W_k cascade.
+pub const N_WK: usize = 8;
+
+/// One section (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0), with states
+/// x1' = x2, x2' = u - a0 x1 - a1 x2 and output
+/// y = (b0 - b2 a0) x1 + (b1 - b2 a1) x2 + b2 u.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Section {
+    a0: f64,
+    a1: f64,
+    b0: f64,
+    b1: f64,
+    b2: f64,
+}
+
+impl Section {
+    /// The output and the two state derivatives for input `u`.
+    #[inline]
+    fn eval(&self, x: &[f64], u: f64, dx: &mut [f64]) -> f64 {
+        dx[0] = x[1];
+        dx[1] = u - self.a0 * x[0] - self.a1 * x[1];
+        (self.b0 - self.b2 * self.a0) * x[0] + (self.b1 - self.b2 * self.a1) * x[1] + self.b2 * u
+    }
+}
+
+/// The W_k weighting filter of ISO 2631-1 as an eight-state system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wk {
+    sections: [Section; 4],
+}
+
+impl Default for Wk {
+    fn default() -> Self {
+        Wk::new()
+    }
+}
+
+impl Wk {
+    /// The filter with the standard's frequencies and quality factors.
+    pub fn new() -> Wk {
+        let w = |f: f64| 2.0 * PI * f;
+        let (w1, w2, w3, w4, w5, w6) = (w(0.4), w(100.0), w(12.5), w(12.5), w(2.37), w(3.35));
+        let (q1, q4, q5, q6) = (1.0 / SQRT_2, 0.63, 0.91, 0.91);
+        let denominator = |w: f64, q: f64| (w * w, w / q);
+        let section =
+            |(a0, a1): (f64, f64), b0: f64, b1: f64, b2: f64| Section { a0, a1, b0, b1, b2 };
+        Wk {
+            sections: [
+                section(denominator(w1, q1), 0.0, 0.0, 1.0),
+                section(denominator(w2, q1), w2 * w2, 0.0, 0.0),
+                section(denominator(w4, q4), w4 * w4, w4 * w4 / w3, 0.0),
+                section(denominator(w6, q6), w5 * w5, w5 / q5, 1.0),
+            ],
+        }
+    }
+
+    /// The state derivative for the input `u` (the body acceleration), and
+    /// the weighted output.
+    #[inline]
+    pub fn eval(&self, x: &[f64; N_WK], u: f64, dx: &mut [f64; N_WK]) -> f64 {
+        let mut y = u;
+        for (k, s) in self.sections.iter().enumerate() {
+            y = s.eval(&x[2 * k..2 * k + 2], y, &mut dx[2 * k..2 * k + 2]);
+        }
+        y
+    }
+
+    /// The weighted output for the state `x` and the input `u`.
+    pub fn output(&self, x: &[f64; N_WK], u: f64) -> f64 {
+        let mut dx = [0.0; N_WK];
+        self.eval(x, u, &mut dx)
+    }
+
+    /// |W_k(i 2 pi f)|, from the sections' transfer functions.
+    pub fn gain(&self, f: f64) -> f64 {
+        let s = (0.0, 2.0 * PI * f);
+        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+        let poly = |c0: f64, c1: f64, c2: f64| {
+            let s2 = mul(s, s);
+            (c0 + c1 * s.0 + c2 * s2.0, c1 * s.1 + c2 * s2.1)
+        };
+        let mut g = 1.0;
+        for sec in &self.sections {
+            let (n, d) = (poly(sec.b0, sec.b1, sec.b2), poly(sec.a0, sec.a1, 1.0));
+            g *= n.0.hypot(n.1) / d.0.hypot(d.1);
+        }
+        g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Wk, N_WK};
+
+    /// The gain of the filter matches the W_k table of ISO 2631-1 (Table 3,
+    /// weighting factors x 1000 rounded to three digits) at every one-third
+    /// octave from 0.5 to 80 Hz.
+    #[test]
+    fn wk_gain_matches_the_iso_table() {
+        let table = [
+            (0.5, 0.418),
+            (0.63, 0.459),
+            (0.8, 0.477),
+            (1.0, 0.482),
+            (1.25, 0.484),
+            (1.6, 0.494),
+            (2.0, 0.531),
+            (2.5, 0.631),
+            (3.15, 0.804),
+            (4.0, 0.967),
+            (5.0, 1.039),
+            (6.3, 1.054),
+            (8.0, 1.036),
+            (10.0, 0.988),
+            (12.5, 0.902),
+            (16.0, 0.768),
+            (20.0, 0.636),
+            (25.0, 0.513),
+            (31.5, 0.405),
+            (40.0, 0.314),
+            (50.0, 0.246),
+            (63.0, 0.186),
+            (80.0, 0.132),
+        ];
+        let wk = Wk::new();
+        for (f, want) in table {
+            let g = wk.gain(f);
+            assert!(
+                (g - want).abs() <= 0.0015,
+                "{f} Hz: gain {g:.4}, table {want}"
+            );
+        }
+    }
+
+    /// The state-space system has the gain of the transfer functions: a
+    /// sine input, integrated long enough for the transient to die, comes
+    /// out scaled by the gain (here at 1, 6.3 and 12.5 Hz, to 1e-4).
+    #[test]
+    fn the_state_space_system_has_the_filter_gain() {
+        let wk = Wk::new();
+        for f in [1.0, 6.3, 12.5] {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let (mut x, mut t) = ([0.0; N_WK], 0.0);
+            let h = 2e-5;
+            let rhs = |t: f64, x: &[f64; N_WK]| {
+                let mut dx = [0.0; N_WK];
+                wk.eval(x, (w * t).sin(), &mut dx);
+                dx
+            };
+            let mut peak: f64 = 0.0;
+            // RK4 over 20 s (the 0.4 Hz high pass settles in a few seconds),
+            // the peak output over the last 2 s
+            while t < 20.0 {
+                let k1 = rhs(t, &x);
+                let add = |a: &[f64; N_WK], k: &[f64; N_WK], c: f64| -> [f64; N_WK] {
+                    std::array::from_fn(|i| a[i] + c * k[i])
+                };
+                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+                let k4 = rhs(t + h, &add(&x, &k3, h));
+                x = std::array::from_fn(|i| {
+                    x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                });
+                t += h;
+                if t > 18.0 {
+                    peak = peak.max(wk.output(&x, (w * t).sin()).abs());
+                }
+            }
+            let g = wk.gain(f);
+            assert!(
+                (peak / g - 1.0).abs() < 1e-4,
+                "{f} Hz: peak {peak:.6}, gain {g:.6}"
+            );
+        }
+    }
+
+    /// A constant input is blocked (the high pass): the output decays to 0.
+    #[test]
+    fn a_constant_acceleration_is_not_felt() {
+        let wk = Wk::new();
+        assert!(wk.gain(1e-6) < 1e-10, "{}", wk.gain(1e-6));
+    }
+}
