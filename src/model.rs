@@ -225,6 +225,20 @@ pub struct Car {
     inv_s: f64,
 }
 
+/// The linearized equations of motion M q'' + C q' + K q = 0 in the seven
+/// coordinates q = (Z_s, phi, theta, Z_u,fl, Z_u,fr, Z_u,rl, Z_u,rr)
+/// ([`Car::linear_terms`]). M is diagonal and kept as its inverse, the
+/// factor [`Car::rhs`] multiplies by; C and K are symmetric.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearTerms {
+    /// 1/m_s, 1/I_phi, 1/I_theta, 1/m_u,j
+    pub inv_mass: [f64; 7],
+    /// C = sum_j c_lin,j G_j G_j^T, G_j = du_j/dq
+    pub damping: [[f64; 7]; 7],
+    /// K = sum_j (k_lin,j G_j G_j^T + k_tire,j e_j e_j^T) + k_bar h h^T
+    pub stiffness: [[f64; 7]; 7],
+}
+
 /// Forces and kinematics at one instant, for outputs and tests.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Forces {
@@ -437,6 +451,55 @@ impl Car {
         }
     }
 
+    /// The equations of motion linearized about the static equilibrium
+    /// (state 0, road 0, no actuator force; MODEL.md §10): springs k_lin,
+    /// tires k_tire, the bar k_bar, the dampers by c_lin alone. Exact, not
+    /// a difference quotient: at rest every lever cosine is 1 and every sine
+    /// has slope 1, so the Jacobian of [`Car::rhs`] with the cubic spring
+    /// and the square-root and asymmetric damper terms removed is
+    /// M q'' + C q' + K q = 0 with C, K assembled below.
+    pub fn linear_terms(&self) -> LinearTerms {
+        let mut t = LinearTerms {
+            inv_mass: [
+                self.inv_m_s,
+                self.inv_i_phi,
+                self.inv_i_theta,
+                self.inv_m_u[FL],
+                self.inv_m_u[FR],
+                self.inv_m_u[RL],
+                self.inv_m_u[RR],
+            ],
+            damping: [[0.0; 7]; 7],
+            stiffness: [[0.0; 7]; 7],
+        };
+        for j in 0..4 {
+            // u_j = G_j . q: du_j/dq of MODEL.md §1 at rest
+            let mut g = [0.0; 7];
+            g[Z_S] = 1.0;
+            g[PHI] = self.rho_half_s[j];
+            g[THETA] = self.lambda[j];
+            g[Z_U + j] = -1.0;
+            for r in 0..7 {
+                for c in 0..7 {
+                    t.stiffness[r][c] += self.k_lin[j] * g[r] * g[c];
+                    t.damping[r][c] += self.c_lin[j] * g[r] * g[c];
+                }
+            }
+            t.stiffness[Z_U + j][Z_U + j] += self.k_tire[j];
+        }
+        // the bar's twist phi - (Z_u,fl - Z_u,fr)/s = h . q
+        let mut h = [0.0; 7];
+        h[PHI] = 1.0;
+        h[Z_U + FL] = -self.inv_s;
+        h[Z_U + FR] = self.inv_s;
+        for r in 0..7 {
+            for c in 0..7 {
+                t.stiffness[r][c] += self.k_bar * h[r] * h[c];
+            }
+        }
+        t
+    }
+
     /// Mechanical energy: kinetic + springs + tires + bar. With zero road and
     /// no actuators its rate is minus the damper power, so it never increases.
     pub fn energy(&self, p: &CarParams, x: &[f64], road: &[f64; 4]) -> f64 {
@@ -460,7 +523,7 @@ impl Car {
 
 #[cfg(test)]
 mod tests {
-    use super::{sin_cos, Car, CarParams, NX};
+    use super::{sin_cos, Car, CarParams, NX, VEL};
 
     /// The kinematics the equations of motion hand back are those of the
     /// state they were evaluated at, to the bit (the solver reuses them
@@ -481,6 +544,55 @@ mod tests {
             let mut du = [0.0; 4];
             car.deflection_rates(&x, &mut du);
             assert_eq!(got.du, du);
+        }
+    }
+
+    /// The linear terms are the Jacobian of the equations of motion at
+    /// rest, once the cubic spring and the square-root and asymmetric
+    /// damper terms are removed: in the velocities exactly (the lever
+    /// cosines are 1), in the positions to the h^2 of sin h = h - h^3/6.
+    #[test]
+    fn linear_terms_are_the_jacobian_of_rhs_at_rest() {
+        let p = CarParams {
+            k_nl_front: 0.0,
+            k_nl_rear: 0.0,
+            c_nl_front: 0.0,
+            c_nl_rear: 0.0,
+            c_asym_front: 0.0,
+            c_asym_rear: 0.0,
+            k_lin_rear: 31000.0,
+            c_lin_front: 650.0,
+            m_u_rear: 45.0,
+            ..CarParams::default()
+        };
+        let car = Car::new(&p);
+        let lin = car.linear_terms();
+        let h = 2f64.powi(-20);
+        for i in 0..NX {
+            let mut x = [0.0; NX];
+            x[i] = h;
+            let mut dx = [0.0; NX];
+            car.rhs(&x, &[0.0; 4], &[0.0; 4], &mut dx);
+            let (matrix, col) = if i < VEL {
+                (&lin.stiffness, i)
+            } else {
+                (&lin.damping, i - VEL)
+            };
+            for r in 0..7 {
+                let want = -matrix[r][col] * lin.inv_mass[r];
+                let got = dx[VEL + r] / h;
+                let tol = if i < VEL { 1e-11 } else { 1e-14 };
+                assert!(
+                    (got - want).abs() <= tol * want.abs().max(1.0),
+                    "row {r}, state {i}: rhs {got}, linear terms {want}"
+                );
+            }
+        }
+        for r in 0..7 {
+            for c in 0..7 {
+                assert_eq!(lin.stiffness[r][c], lin.stiffness[c][r]);
+                assert_eq!(lin.damping[r][c], lin.damping[c][r]);
+            }
         }
     }
 
