@@ -3,6 +3,8 @@
 //!
 //! Layers, each readable alone, each depending only on those above it:
 //! - [`model`]: the physics of docs/MODEL.md sections 1-3 (no FMI, no solver);
+//! - [`modes`]: the linear modes about the static equilibrium (docs/MODEL.md
+//!   section 10; nalgebra, no FMI);
 //! - [`road`]: the square-wave road of paper Eq. 10 as the solver tracks it;
 //! - [`ride`]: the ISO 2631-1 W_k comfort weighting as a linear system;
 //! - [`solver`]: Dormand-Prince 5(4) with dense output, RK4, root finders
@@ -16,6 +18,7 @@
 pub use sim_base::blob;
 pub mod fmi;
 pub mod model;
+pub mod modes;
 pub mod ride;
 pub mod road;
 pub mod sim;
