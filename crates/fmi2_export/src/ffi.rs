@@ -13,7 +13,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::instance::{allowed, Core, FmiError, FmiResult, Instance, Phase};
-use crate::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK};
+use crate::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK, WARNING};
 use crate::Model;
 use model_description::VarType;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr};
@@ -62,6 +62,17 @@ fn call<M: Model>(
     mask: u32,
     f: impl FnOnce(&mut Handle<M>) -> FmiResult,
 ) -> Status {
+    call_with_status(c, func, mask, |h| f(h).map(|()| OK))
+}
+
+/// [`call`] for a function that may succeed with a status other than
+/// fmi2OK (fmi2Warning, after logging why).
+fn call_with_status<M: Model>(
+    c: Component,
+    func: &str,
+    mask: u32,
+    f: impl FnOnce(&mut Handle<M>) -> FmiResult<Status>,
+) -> Status {
     let Some(h) = handle::<M>(c) else {
         return ERROR;
     };
@@ -69,7 +80,7 @@ fn call<M: Model>(
         h.inst.check_mode(mask)?;
         f(h)
     })) {
-        Ok(Ok(())) => OK,
+        Ok(Ok(status)) => status,
         Ok(Err(e)) => {
             let cat = if matches!(e, FmiError::Discard(_)) {
                 Category::Discard
@@ -267,8 +278,17 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Component) -> Status {
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: Component) -> Status {
-    call::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, |h| {
-        h.inst.exit_initialization_mode()
+    const FUNC: &str = "fmi2ExitInitializationMode";
+    call_with_status::<M>(c, FUNC, allowed::EXIT_INIT, |h| {
+        Ok(match h.inst.exit_initialization_mode()? {
+            None => OK,
+            Some(warning) => {
+                h.inst
+                    .logger
+                    .log(Category::Warning, format_args!("{FUNC}: {warning}"));
+                WARNING
+            }
+        })
     })
 }
 

@@ -320,7 +320,9 @@ impl<M: Model> Instance<M> {
     /// Starts the run at the start time; the model checks the rules between
     /// parameters (each one is within its row's range already: sets and
     /// loaded blobs are checked against the table).
-    pub fn exit_initialization_mode(&mut self) -> FmiResult {
+    /// A warning about the parameters ([`Model::start_warning`]) is handed
+    /// back for the C layer to log and to return fmi2Warning with.
+    pub fn exit_initialization_mode(&mut self) -> FmiResult<Option<String>> {
         let t0 = self.core.start_time;
         self.core.model.start(t0)?;
         self.core.model.set_inputs(&self.core.inputs);
@@ -333,7 +335,7 @@ impl<M: Model> Instance<M> {
             Category::Events,
             format_args!("initialized at t = {t0:?} s"),
         );
-        Ok(())
+        Ok(self.core.model.start_warning())
     }
 
     pub fn terminate(&mut self) -> FmiResult {
@@ -382,6 +384,7 @@ impl<M: Model> Instance<M> {
             }
             Access::Param { get, .. } => get(self.core.model.config()),
             Access::Calculated(get) => get(self.core.model.config()),
+            Access::CalculatedAtStart(get) => get(self.snapshot()?),
             Access::Input(k) => self.core.inputs[k].at(self.core.t_comm),
             Access::Output(get) => get(self.snapshot()?),
         })
@@ -431,7 +434,9 @@ impl<M: Model> Instance<M> {
             }
             Access::Input(_) => None,
             Access::Time => Some("it is the independent variable".into()),
-            Access::Calculated(_) => Some("it is a calculated parameter".into()),
+            Access::Calculated(_) | Access::CalculatedAtStart(_) => {
+                Some("it is a calculated parameter".into())
+            }
             Access::Output(_) => Some("it is an output".into()),
         };
         if let Some(why) = why {

@@ -79,6 +79,13 @@ pub trait Model: Clone + Sized + 'static {
 
     /// Validates the parameters and starts at t0 (fmi2ExitInitializationMode).
     fn start(&mut self, t0: f64) -> Result<(), ParamError>;
+    /// After a successful [`Model::start`]: a warning about the parameters
+    /// the model accepted but cannot compute everything for, if any.
+    /// fmi2ExitInitializationMode logs it under logStatusWarning and
+    /// returns fmi2Warning; the instance is initialized all the same.
+    fn start_warning(&self) -> Option<String> {
+        None
+    }
     fn is_started(&self) -> bool;
     /// Model time (the last completed communication point once started).
     fn t(&self) -> f64;

@@ -23,7 +23,6 @@ pub struct CallbackFunctions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Category {
     Error = 0,
-    #[allow(dead_code)]
     Warning = 1,
     Discard = 2,
     Events = 3,

@@ -22,6 +22,10 @@ pub enum Access<C, S> {
     },
     /// a value computed from the parameters
     Calculated(fn(&C) -> f64),
+    /// a value computed from the parameters when the model starts
+    /// (fmi2ExitInitializationMode), too costly to compute per read: read
+    /// from the snapshot
+    CalculatedAtStart(fn(&S) -> f64),
     /// input slot k of the model (0, 1, ... in the order the model reads them)
     Input(usize),
     /// an output read from the snapshot
@@ -146,6 +150,20 @@ impl<C, S> Var<C, S> {
             min: None,
             max: None,
             access: Access::Calculated(get),
+        }
+    }
+
+    /// A calculated parameter that the model computes when it starts and
+    /// its snapshot carries ([`Access::CalculatedAtStart`]).
+    pub const fn calculated_at_start(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        get: fn(&S) -> f64,
+    ) -> Self {
+        Var {
+            access: Access::CalculatedAtStart(get),
+            ..Self::calculated(name, unit, description, |_| 0.0)
         }
     }
 

@@ -23,6 +23,8 @@ struct Snap {
     x: f64,
     v: f64,
     u: f64,
+    /// 2 pi / w, taken at the start
+    period: f64,
 }
 
 /// x'' = -w^2 x + u, u held per step: x(t) = u/w^2 + A cos(w t) + B sin(w t).
@@ -55,6 +57,9 @@ static VARS: LazyLock<Vec<Var<Cfg, Snap>>> = LazyLock::new(|| {
         Var::output("x", "m", "position", |s: &Snap| s.x),
         Var::output("v", "m/s", "velocity", |s: &Snap| s.v),
         Var::output("u_applied", "m/s2", "input seen", |s: &Snap| s.u),
+        Var::calculated_at_start("period", "s", "2 pi / w, taken at the start", |s: &Snap| {
+            s.period
+        }),
     ]
 });
 
@@ -103,6 +108,9 @@ impl Model for Osc {
         self.v = 0.0;
         Ok(())
     }
+    fn start_warning(&self) -> Option<String> {
+        (self.cfg.w > 50.0).then(|| format!("w = {} is fast", self.cfg.w))
+    }
     fn is_started(&self) -> bool {
         self.started
     }
@@ -129,6 +137,11 @@ impl Model for Osc {
             x: self.x,
             v: self.v,
             u: self.u.at(self.t),
+            period: if self.started {
+                std::f64::consts::TAU / self.cfg.w
+            } else {
+                0.0
+            },
         }
     }
     fn snapshot_is_finite(s: &Snap) -> bool {
@@ -364,4 +377,28 @@ fn reset_returns_to_the_start_values() {
     assert_eq!(i.core.mode, Phase::Instantiated);
     assert_eq!(i.core.model.config(), &Cfg::default());
     assert!(!i.core.model.is_started());
+}
+
+/// A calculated parameter computed at the start reads the start's value,
+/// in initialization mode already, and cannot be set; a model's start
+/// warning is handed back by ExitInitializationMode, an ordinary start
+/// hands back none.
+#[test]
+fn calculated_at_start_and_start_warnings() {
+    let mut i = instance();
+    i.set_values(VarType::Real, &[vr("w")], &[60.0]).unwrap();
+    i.enter_initialization_mode().unwrap();
+    assert_eq!(get(&mut i, "period"), std::f64::consts::TAU / 60.0);
+    let e = i
+        .set_values(VarType::Real, &[vr("period")], &[1.0])
+        .unwrap_err();
+    assert!(e.to_string().contains("calculated parameter"), "{e}");
+    let warning = i.exit_initialization_mode().unwrap();
+    assert_eq!(warning.as_deref(), Some("w = 60 is fast"));
+    assert_eq!(get(&mut i, "period"), std::f64::consts::TAU / 60.0);
+    let mut i = instance();
+    i.set_values(VarType::Real, &[vr("w")], &[2.0]).unwrap();
+    i.enter_initialization_mode().unwrap();
+    assert_eq!(i.exit_initialization_mode().unwrap(), None);
+    assert_eq!(get(&mut i, "period"), std::f64::consts::PI);
 }
