@@ -756,6 +756,43 @@ fn damper_asymmetry_above_linear_damping_is_refused() {
     run(&fmu, 0.0, 10);
 }
 
+/// The linear modes (SPEC 1.9) are readable from initialization mode on;
+/// dampers far above critical make real eigenvalues: the modes read 0,
+/// fmi2ExitInitializationMode says why with fmi2Warning, and the run goes on.
+#[test]
+fn overdamped_linear_modes_read_zero_with_a_warning() {
+    let fmu = Fmu::new("modes");
+    ok(
+        &fmu,
+        fmu.setup_experiment(Some(1e-6), 0.0, Some(20.0)),
+        "fmi2SetupExperiment",
+    );
+    ok(&fmu, fmu.enter_init(), "fmi2EnterInitializationMode");
+    let heave = fmu.real("mode_f_1");
+    assert!((1.0..1.5).contains(&heave), "body heave at {heave} Hz");
+    assert_eq!(fmu.integer("mode_dof_1"), 1);
+    fmu.set("c_lin_front", 2.0e5);
+    fmu.set("c_lin_rear", 2.0e5);
+    assert_eq!(fmu.real("mode_f_1"), 0.0);
+    fmu.sink().clear();
+    let status = fmu.exit_init();
+    let msgs = fmu.sink().take();
+    assert_eq!(status, WARNING, "log: {msgs:#?}");
+    assert!(
+        msgs.iter().any(|m| m.status == WARNING
+            && m.category == "logStatusWarning"
+            && m.mentions(&["fmi2ExitInitializationMode", "real", "mode_f_"])),
+        "log: {msgs:#?}"
+    );
+    for k in 1..=7 {
+        assert_eq!(fmu.real(&format!("mode_f_{k}")), 0.0);
+        assert_eq!(fmu.real(&format!("mode_zeta_{k}")), 0.0);
+        assert_eq!(fmu.integer(&format!("mode_dof_{k}")), 0);
+    }
+    run(&fmu, 0.0, 10);
+    assert!(fmu.real("z_s").is_finite());
+}
+
 #[test]
 fn negative_stiffness_is_refused() {
     let fmu = Fmu::new("params");

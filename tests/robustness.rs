@@ -970,7 +970,21 @@ fn bounded_step_child() {
             return;
         }
     }
-    initialize_with(&fmu, 1e-6, case.stop);
+    ok(
+        &fmu,
+        fmu.setup_experiment(Some(1e-6), 0.0, case.stop),
+        "fmi2SetupExperiment",
+    );
+    ok(&fmu, fmu.enter_init(), "fmi2EnterInitializationMode");
+    // extreme parameters may leave the linear modes undefined (real
+    // eigenvalues, SPEC 1.9): fmi2Warning, and the run goes on
+    let init = fmu.exit_init();
+    assert!(
+        init == OK || init == WARNING,
+        "fmi2ExitInitializationMode returned {init}: {:#?}",
+        fmu.sink().messages()
+    );
+    fmu.sink().clear();
     let clock = Instant::now();
     let s = fmu.do_step(0.0, case.h);
     let elapsed = clock.elapsed();

@@ -55,6 +55,11 @@ impl Model for Sim {
         Sim::start(self, t0)
     }
 
+    /// Why the linear modes read 0, if they do (SPEC 1.9).
+    fn start_warning(&self) -> Option<String> {
+        self.modes().warning().map(String::from)
+    }
+
     fn is_started(&self) -> bool {
         Sim::is_started(self)
     }

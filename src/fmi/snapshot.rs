@@ -2,6 +2,7 @@
 //! once after each change.
 
 use crate::model::{Car, NX, PHI, THETA, VEL, Z_S};
+use crate::modes::Modes;
 use crate::sim::{Sim, Stats};
 use crate::solver::Counters;
 use std::cell::OnceCell;
@@ -20,6 +21,8 @@ pub struct Snapshot {
     pub f_act: [f64; 4],
     pub stats: Stats,
     pub counters: Counters,
+    /// the linear modes, computed at the start and shared with the run
+    pub modes: Arc<Modes>,
     car: Option<Arc<Car>>,
     derived: OnceCell<Derived>,
 }
@@ -59,8 +62,9 @@ impl Snapshot {
         s
     }
 
-    /// [`Snapshot::of`] into an existing snapshot: the car is shared again
-    /// only if it is another one (no reference-count traffic per step).
+    /// [`Snapshot::of`] into an existing snapshot: the car and its modes are
+    /// shared again only if they are other ones (no reference-count traffic
+    /// per step).
     pub fn refresh(&mut self, sim: &Sim) {
         self.t = sim.t();
         (self.x, self.stats) = sim.x_and_stats();
@@ -69,6 +73,9 @@ impl Snapshot {
         self.counters = sim.counters();
         if !self.car.as_ref().is_some_and(|c| Arc::ptr_eq(c, sim.car())) {
             self.car = Some(Arc::clone(sim.car()));
+        }
+        if !Arc::ptr_eq(&self.modes, sim.modes()) {
+            self.modes = Arc::clone(sim.modes());
         }
         self.derived = OnceCell::new();
     }

@@ -46,6 +46,35 @@ macro_rules! input {
     };
 }
 
+/// The linear modes of SPEC 1.9 (calculated parameters, computed at
+/// fmi2ExitInitializationMode): `mode_f_*`, then `mode_zeta_*`, then
+/// `mode_dof_*`, each numbered 1..7 in ascending frequency.
+macro_rules! mode_rows {
+    ($($k:literal => $n:literal),*) => {
+        [
+            $(Var::calculated_at_start(
+                concat!("mode_f_", $n),
+                "Hz",
+                concat!("Frequency abs(lambda)/(2 pi) of linear mode ", $n, " (ascending) about the static equilibrium; 0 if an eigenvalue is real (overdamped)"),
+                |o: &Snapshot| o.modes.f($k),
+            ),)*
+            $(Var::calculated_at_start(
+                concat!("mode_zeta_", $n),
+                "1",
+                concat!("Damping ratio -Re(lambda)/abs(lambda) of linear mode ", $n, "; 0 if an eigenvalue is real (overdamped)"),
+                |o: &Snapshot| o.modes.zeta($k),
+            ),)*
+            $(Var::calculated_at_start(
+                concat!("mode_dof_", $n),
+                "",
+                concat!("Coordinate with the largest kinetic-energy share of linear mode ", $n, ": 1 z_s, 2 phi, 3 theta, 4-7 z_u_fl..z_u_rr (ties to the lower); 0 if overdamped"),
+                |o: &Snapshot| o.modes.dof($k) as f64,
+            )
+            .integer(),)*
+        ]
+    };
+}
+
 const POS: Option<f64> = Some(0.0);
 
 /// Shows an angle in degrees in tools that honour displayUnit.
@@ -374,6 +403,10 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
         )
         .integer(),
     ]);
+    // appended, so that no value reference above changes
+    v.extend(mode_rows!(
+        0 => "1", 1 => "2", 2 => "3", 3 => "4", 4 => "5", 5 => "6", 6 => "7"
+    ));
     v
 });
 

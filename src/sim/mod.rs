@@ -5,6 +5,7 @@
 use crate::model::{
     Car, CarParams, Forces, Kinematics, ParamError, ANGLE_BOUND, NX, PHI, THETA, VEL, Z_S, Z_U,
 };
+use crate::modes::Modes;
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, Counters, Dopri5, Rhs, SolverError, Step, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
@@ -117,6 +118,8 @@ pub struct Sim {
     pub inputs: Inputs,
     /// shared with the output snapshots, which compute forces from it lazily
     car: Arc<Car>,
+    /// the linear modes of `car`, computed at each start (SPEC 1.9)
+    modes: Arc<Modes>,
     /// the solver, with the kinematics of its state
     stepper: Stepper,
     /// the square wave's edges (time events) and the road of the last step
@@ -136,6 +139,7 @@ impl Sim {
         let car = Arc::new(Car::new(&cfg.car));
         Sim {
             car,
+            modes: Arc::default(),
             stepper: Stepper::new(cfg.tolerance, [1.0; NY]),
             road: RoadEdges::new(None),
             stats: Window::starting_at(0.0),
@@ -153,6 +157,7 @@ impl Sim {
         self.cfg.validate()?;
         sim_base::check("start time", t0, true, "must be finite")?;
         self.car = Arc::new(Car::new(&self.cfg.car));
+        self.modes = Arc::new(Modes::of(&self.car));
         let tol = self.tol();
         let mut weight = [1.0; NY];
         weight[Q] = 0.0;
@@ -260,6 +265,12 @@ impl Sim {
     /// The car, shared (for output snapshots).
     pub fn car(&self) -> &Arc<Car> {
         &self.car
+    }
+
+    /// The linear modes of the car (SPEC 1.9), shared (for output
+    /// snapshots); all zero before a start.
+    pub fn modes(&self) -> &Arc<Modes> {
+        &self.modes
     }
 
     /// Actuator forces applied now.

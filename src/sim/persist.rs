@@ -30,6 +30,10 @@ impl Sim {
         sim.now = Now::load(r)?;
         sim.inputs_changed = r.bool()?;
         sim.started = r.bool()?;
+        if sim.started {
+            // a function of the parameters alone, as at the start
+            sim.modes = Arc::new(Modes::of(&sim.car));
+        }
         // the parts agree with each other: a square-wave run has its edges,
         // and the solver is at or past the current point and the statistics
         let square = sim.cfg.road_mode() == RoadMode::SquareWave;
