@@ -1,4 +1,4 @@
-//! Linear modes of the car (SPEC 1.9, docs/MODEL.md §10): the eigenvalues
+//! Linear modes of the car (docs/MODEL.md §10): the eigenvalues
 //! of the equations of motion linearized about the static equilibrium.
 //! Nothing here knows about FMI or about the solver.
 //!
@@ -36,7 +36,7 @@ pub const DOF_NAMES: [&str; N_DOF] = [
     "z_s", "phi", "theta", "z_u_fl", "z_u_fr", "z_u_rl", "z_u_rr",
 ];
 
-/// Relative margin within which two energy shares tie (SPEC 1.9).
+/// Relative margin within which two energy shares tie (MODEL.md §10).
 pub const TIE: f64 = 1e-6;
 
 /// The 14 x 14 system matrix.
@@ -67,7 +67,7 @@ pub struct Modes {
 }
 
 impl Modes {
-    /// The linear modes of `car` (SPEC 1.9).
+    /// The linear modes of `car` (MODEL.md §10).
     pub fn of(car: &Car) -> Modes {
         match solve(&car.linear_terms()) {
             Ok(modes) => Modes {

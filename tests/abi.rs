@@ -756,7 +756,7 @@ fn damper_asymmetry_above_linear_damping_is_refused() {
     run(&fmu, 0.0, 10);
 }
 
-/// The linear modes (SPEC 1.9) are readable from initialization mode on;
+/// The linear modes (MODEL.md §10) are readable from initialization mode on;
 /// dampers far above critical make real eigenvalues: the modes read 0,
 /// fmi2ExitInitializationMode says why with fmi2Warning, and the run goes on.
 #[test]

@@ -977,7 +977,7 @@ fn bounded_step_child() {
     );
     ok(&fmu, fmu.enter_init(), "fmi2EnterInitializationMode");
     // extreme parameters may leave the linear modes undefined (real
-    // eigenvalues, SPEC 1.9): fmi2Warning, and the run goes on
+    // eigenvalues, MODEL.md §10): fmi2Warning, and the run goes on
     let init = fmu.exit_init();
     assert!(
         init == OK || init == WARNING,

@@ -55,7 +55,7 @@ impl Model for Sim {
         Sim::start(self, t0)
     }
 
-    /// Why the linear modes read 0, if they do (SPEC 1.9).
+    /// Why the linear modes read 0, if they do (MODEL.md §10).
     fn start_warning(&self) -> Option<String> {
         self.modes().warning().map(String::from)
     }

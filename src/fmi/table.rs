@@ -46,7 +46,7 @@ macro_rules! input {
     };
 }
 
-/// The linear modes of SPEC 1.9 (calculated parameters, computed at
+/// The linear modes of MODEL.md §10 (calculated parameters, computed at
 /// fmi2ExitInitializationMode): `mode_f_*`, then `mode_zeta_*`, then
 /// `mode_dof_*`, each numbered 1..7 in ascending frequency.
 macro_rules! mode_rows {

@@ -118,7 +118,7 @@ pub struct Sim {
     pub inputs: Inputs,
     /// shared with the output snapshots, which compute forces from it lazily
     car: Arc<Car>,
-    /// the linear modes of `car`, computed at each start (SPEC 1.9)
+    /// the linear modes of `car`, computed at each start (MODEL.md §10)
     modes: Arc<Modes>,
     /// the solver, with the kinematics of its state
     stepper: Stepper,
@@ -267,7 +267,7 @@ impl Sim {
         &self.car
     }
 
-    /// The linear modes of the car (SPEC 1.9), shared (for output
+    /// The linear modes of the car (MODEL.md §10), shared (for output
     /// snapshots); all zero before a start.
     pub fn modes(&self) -> &Arc<Modes> {
         &self.modes
