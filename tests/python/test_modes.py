@@ -1,4 +1,4 @@
-"""The FMU's linear modes (SPEC 1.9, docs/MODEL.md section 10) against an
+"""The FMU's linear modes (docs/MODEL.md section 10) against an
 independent computation in numpy.
 
 The 14 x 14 system matrix is built here from reference.py's transcription of
@@ -16,8 +16,6 @@ The FMU's values are read through FMPy after fmi2ExitInitializationMode.
 from __future__ import annotations
 
 import math
-from ctypes import byref
-
 import numpy as np
 import pytest
 
@@ -81,23 +79,21 @@ def numpy_modes(params: dict) -> list[tuple[float, float, int]]:
 
 def fmu_modes(fmu_unzipped, md, params: dict, messages: list | None = None):
     """(status of fmi2ExitInitializationMode, f, zeta, dof) read through FMPy."""
-    from fmpy import calloc, free
-    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-    from fmpy.logging import addLoggerProxy
+    from fmpy_logger import captured_callbacks
 
     sink = [] if messages is None else messages
 
     def logger(env, name, status, category, message):
         sink.append((status, category.decode(), message.decode()))
 
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    # FMPy's C proxy formats the variadic message before it reaches Python
-    addLoggerProxy(byref(cb))
     vr = {v.name: v.valueReference for v in md.modelVariables}
+    with captured_callbacks(logger) as cb:
+        return _modes_of(fmu_unzipped, md, params, vr, cb)
+
+
+def _modes_of(fmu_unzipped, md, params: dict, vr: dict, cb):
+    from fmpy.fmi2 import FMU2Slave
+
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmu_unzipped,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="modes")
     fmu.instantiate(callbacks=cb)

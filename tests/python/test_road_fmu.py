@@ -300,37 +300,29 @@ def test_bad_parameters_are_refused_by_name(road):
     def logger(env, name, status, category, message):
         messages.append(message.decode())
 
-    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-        fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-    from fmpy import calloc, free
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    # FMPy's C proxy formats the variadic message before it reaches Python
-    from ctypes import byref
-    from fmpy.logging import addLoggerProxy
-    addLoggerProxy(byref(cb))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="Road", instanceName="bad")
-    fmu.instantiate(callbacks=cb)
-    try:
-        for name, value in [("v", -3.0), ("road_f", float("nan")), ("bump_length", -1.0)]:
+    from fmpy_logger import captured_callbacks
+
+    with captured_callbacks(logger) as cb:
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="Road", instanceName="bad")
+        fmu.instantiate(callbacks=cb)
+        try:
+            for name, value in [("v", -3.0), ("road_f", float("nan")), ("bump_length", -1.0)]:
+                messages.clear()
+                with pytest.raises(FMICallException):
+                    fmu.setReal([vr[name]], [value])
+                assert any(name in m for m in messages), (name, messages)
+            for name, value in [("iso_class", 8), ("road_kind", 3), ("harmonics", 0)]:
+                messages.clear()
+                with pytest.raises(FMICallException):
+                    fmu.setInteger([vr[name]], [value])
+                assert any(name in m for m in messages), (name, messages)
+            # n_max <= n_min passes the ranges but not the road's own rule
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.setReal([vr["n_min"], vr["n_max"]], [1.0, 0.5])
             messages.clear()
             with pytest.raises(FMICallException):
-                fmu.setReal([vr[name]], [value])
-            assert any(name in m for m in messages), (name, messages)
-        for name, value in [("iso_class", 8), ("road_kind", 3), ("harmonics", 0)]:
-            messages.clear()
-            with pytest.raises(FMICallException):
-                fmu.setInteger([vr[name]], [value])
-            assert any(name in m for m in messages), (name, messages)
-        # n_max <= n_min passes the ranges but not the road's own rule
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.setReal([vr["n_min"], vr["n_max"]], [1.0, 0.5])
-        messages.clear()
-        with pytest.raises(FMICallException):
-            fmu.exitInitializationMode()
-        assert any("n_max" in m for m in messages), messages
-    finally:
-        fmu.freeInstance()
+                fmu.exitInitializationMode()
+            assert any("n_max" in m for m in messages), messages
+        finally:
+            fmu.freeInstance()
