@@ -23,6 +23,7 @@ task to the next.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import os
 import shutil
 import tempfile
@@ -45,6 +46,7 @@ LOAD_FAILURE = "cannot load the FMU on this worker"
 _lock = threading.Lock()
 _dirs: dict = {}      # sha256 -> extracted folder
 _runners: dict = {}   # (sha256, thread id) -> Runner
+_runner_names = itertools.count()   # unique instance names (they route the log)
 
 
 def fmu_digest(data: bytes) -> str:
@@ -114,7 +116,7 @@ class Runner:
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=instance_name)
         self.messages = []
-        self.callbacks = _capturing_callbacks(self.messages)
+        self.callbacks = _capturing_callbacks(instance_name, self.messages)
         self.slave.instantiate(callbacks=self.callbacks, loggingOn=False)
         self._setters = (None, None)
         self._outputs = {}
@@ -241,20 +243,37 @@ class Runner:
             pass
 
 
-def _capturing_callbacks(sink: list):
-    """fmi2CallbackFunctions whose logger appends "[STATUS] message" to sink
-    (FMPy's native proxy formats the variadic arguments first)."""
+#: instance name -> the log of that Runner (see _capturing_callbacks)
+_SINKS: dict = {}
+#: the one callback struct of this process, made on first use
+_CALLBACKS: list = []
+
+
+def _capturing_callbacks(instance_name: str, sink: list):
+    """fmi2CallbackFunctions whose logger appends "[STATUS] message" to the
+    sink of the instance that logs (FMPy's native proxy formats the variadic
+    arguments first). The proxy keeps one Python logger for the whole
+    process, so there is one logger, alive as long as the process, and it
+    routes each message by instance name: a Runner dropped or made later,
+    in this thread or another, neither frees it nor takes another's messages."""
     from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                            fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
     from fmpy import calloc, free
     from ctypes import byref
 
+    _SINKS[instance_name.encode("utf-8")] = sink
+    if _CALLBACKS:
+        return _CALLBACKS[0]
+
     labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 
     def logger(env, instance, status, category, message):
+        log = _SINKS.get(instance)
+        if log is None:
+            return
         text = message.decode("utf-8", "replace") if message else ""
-        sink.append(f"[{labels[status] if 0 <= status < 6 else status}] {text}")
-        del sink[:-20]
+        log.append(f"[{labels[status] if 0 <= status < 6 else status}] {text}")
+        del log[:-20]
 
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(logger)
@@ -265,6 +284,7 @@ def _capturing_callbacks(sink: list):
         addLoggerProxy(byref(cb))
     except Exception:   # noqa: BLE001 - without the proxy the raw format string is logged
         pass
+    _CALLBACKS.append(cb)
     return cb
 
 
@@ -273,7 +293,7 @@ def _runner(fmu, sha: str) -> Runner:
     r = _runners.get(key)
     if r is None:
         d = extracted(fmu, sha)
-        r = Runner(d, instance_name=f"sweep{len(_runners)}")
+        r = Runner(d, instance_name=f"sweep{next(_runner_names)}")
         _runners[key] = r
     return r
 
