@@ -1,5 +1,6 @@
 //! Runs FullCar natively (no FMI) and writes every output at every
-//! communication point to a CSV, for comparison with FMU runs.
+//! communication point to a CSV, for comparison with FMU runs; the
+//! parameters computed at the start (the linear modes) go to stderr.
 //!
 //! cargo run --release --example native_run -- --out out/native.csv \
 //!     [--tol 1e-6] [--t-end 20] [--step 0.001] [--set name=value ...]
@@ -46,6 +47,23 @@ fn run() -> Result<(), String> {
         .collect();
     let mut sim = Sim::new(cfg);
     sim.start(0.0).map_err(|e| e.to_string())?;
+    let at_start = Snapshot::of(&sim);
+    let computed: Vec<String> = VARS
+        .iter()
+        .filter_map(|v| match v.access {
+            Access::CalculatedAtStart(get) => {
+                let x = get(&at_start);
+                Some(match v.ty {
+                    fmi2_export::VarType::Integer => format!("{} = {x}", v.name),
+                    _ => format!("{} = {x:.6}", v.name),
+                })
+            }
+            _ => None,
+        })
+        .collect();
+    if !computed.is_empty() {
+        eprintln!("native_run: computed at the start: {}", computed.join(", "));
+    }
     if let Some(dir) = std::path::Path::new(&out).parent() {
         std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
     }
