@@ -129,14 +129,6 @@ impl Config {
         )?;
         Ok(())
     }
-
-    pub(super) fn road_mode(&self) -> RoadMode {
-        self.road_mode
-    }
-
-    pub(super) fn method(&self) -> Method {
-        self.solver
-    }
 }
 
 /// The names of the initial-state parameters, in state order.

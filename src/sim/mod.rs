@@ -166,7 +166,7 @@ impl Sim {
         let mut y = [0.0; NY];
         y[..NX].copy_from_slice(&self.cfg.x0);
         self.stepper.restart(t0, y);
-        self.road = RoadEdges::new(match self.cfg.road_mode() {
+        self.road = RoadEdges::new(match self.cfg.road_mode {
             RoadMode::SquareWave => Some(EdgeTracker::new(&self.cfg.wave, t0)),
             RoadMode::External => None,
         });
@@ -239,7 +239,7 @@ impl Sim {
     pub fn set_inputs(&mut self, inputs: Inputs) {
         let same = |a: &[Ramp; 4], b: &[Ramp; 4]| a.iter().zip(b).all(|(x, y)| x.same_signal(y));
         // the road inputs count only when the road is external
-        let road_used = self.cfg.road_mode() == RoadMode::External;
+        let road_used = self.cfg.road_mode == RoadMode::External;
         let road_same = !road_used || same(&inputs.road, &self.inputs.road);
         if !(road_same && same(&inputs.f_act, &self.inputs.f_act)) {
             self.rewind();
@@ -331,7 +331,7 @@ impl Sim {
     #[inline(never)]
     fn advance_steps(&mut self, t_end: f64) -> Result<(), SimError> {
         let look_ahead = self.cfg.look_ahead
-            && self.cfg.method() == Method::Dopri5
+            && self.cfg.solver == Method::Dopri5
             && self.road.edges.is_some()
             && !self.inputs_changed;
         self.inputs_changed = false;
@@ -362,7 +362,7 @@ impl Sim {
             let brk = self.next_break();
             let limit = if look_ahead { brk } else { t_end.min(brk) };
             self.road.seg = self.solver_road();
-            match self.cfg.method() {
+            match self.cfg.solver {
                 Method::Dopri5 => self.dopri_step(limit, t_end)?,
                 Method::Rk4 => self.rk4_step(limit)?,
             }

@@ -36,7 +36,7 @@ impl Sim {
         }
         // the parts agree with each other: a square-wave run has its edges,
         // and the solver is at or past the current point and the statistics
-        let square = sim.cfg.road_mode() == RoadMode::SquareWave;
+        let square = sim.cfg.road_mode == RoadMode::SquareWave;
         if sim.road.edges.is_some() != (square && sim.started)
             || sim.stepper.t() < sim.now.t
             || sim.stats.tracked_to > sim.stepper.t()

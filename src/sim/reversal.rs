@@ -339,9 +339,4 @@ impl Sim {
             s_tol,
         )
     }
-
-    /// Signs of u-dot_j at the end of the step (see [`Indicators::update`]).
-    pub(super) fn update_du_signs(&mut self, fresh: [bool; 4], du: &[f64; 4]) {
-        self.reversals.du.update(fresh, du);
-    }
 }

@@ -108,7 +108,7 @@ impl Sim {
                     // point read from its dense output)
                     self.solver_step_to(t_end)?;
                     du = self.stepper.kin(&self.car).du;
-                    self.update_du_signs(fresh, &du);
+                    self.reversals.du.update(fresh, &du);
                     return Ok(());
                 }
                 if self.cfg.sqrt_substitution {
@@ -117,7 +117,7 @@ impl Sim {
                     self.stats.tracked_to = self.stepper.t();
                     self.stepper.propose(h_proposal);
                     du = self.stepper.kin(&self.car).du;
-                    self.update_du_signs(fresh, &du);
+                    self.reversals.du.update(fresh, &du);
                     return Ok(());
                 }
                 // redo the step so that it ends on the reversal
@@ -130,7 +130,7 @@ impl Sim {
                 }
                 du = self.stepper.kin(&self.car).du;
             }
-            self.update_du_signs(fresh, &du);
+            self.reversals.du.update(fresh, &du);
         }
         // an accepted DOPRI5 step is finite (a non-finite trial counts as
         // rejected); its statistics are taken by `advance` up to the point it commits
