@@ -89,6 +89,17 @@ fn horner<const N: usize>(y: f64, c: &[f64; 9]) -> f64 {
     p
 }
 
+/// The tire law (Integer parameter `tire_contact`, MODEL.md §11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TireContact {
+    /// F_t = k_tire v, as the paper prints it: the tire may pull
+    Linear = 0,
+    /// F_t = min(k_tire v, L0): the wheel leaves the road
+    Unilateral = 1,
+}
+
+sim_base::int_enum!(TireContact, "tire_contact", "must be 0 (linear tire) or 1 (unilateral)", 0 => Linear, 1 => Unilateral);
+
 /// Car parameters by their MODEL.md §5 names (paper Table 1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CarParams {
@@ -114,6 +125,10 @@ pub struct CarParams {
     pub s: f64,
     pub k_bar_ref: f64,
     pub sigma: f64,
+    /// the tire law (MODEL.md §11)
+    pub tire_contact: TireContact,
+    /// gravity, for the static wheel loads (MODEL.md §11)
+    pub g: f64,
 }
 
 impl Default for CarParams {
@@ -142,6 +157,8 @@ impl Default for CarParams {
             s: 3.0,
             k_bar_ref: 245000.0,
             sigma: 1.0,
+            tire_contact: TireContact::Linear,
+            g: 9.81,
         }
     }
 }
@@ -150,6 +167,15 @@ impl CarParams {
     /// k_bar = sigma * k_bar_ref (paper Eq. 8/9), the torsional rate of the bar.
     pub fn k_bar(&self) -> f64 {
         self.sigma * self.k_bar_ref
+    }
+
+    /// The static wheel loads L0_j (N), fl, fr, rl, rr (MODEL.md §11): the
+    /// axle's share of the body weight, halved, plus the wheel's weight.
+    pub fn static_loads(&self) -> [f64; 4] {
+        let ab = 2.0 * (self.a + self.b);
+        let front = self.g * (self.m_s * self.b / ab + self.m_u_front);
+        let rear = self.g * (self.m_s * self.a / ab + self.m_u_rear);
+        [front, front, rear, rear]
     }
 
     /// Physical ranges. The damper is monotone in u-dot (so the motion is
@@ -164,6 +190,7 @@ impl CarParams {
             ("a", self.a),
             ("b", self.b),
             ("s", self.s),
+            ("g", self.g),
         ];
         for (name, v) in positive {
             check(name, v, v > 0.0, "must be finite and > 0")?;
@@ -213,6 +240,10 @@ pub struct Car {
     c_nl: [f64; 4],
     c_asym: [f64; 4],
     k_tire: [f64; 4],
+    /// the static wheel loads L0_j
+    l0: [f64; 4],
+    /// the largest tire tension: L0_j with the unilateral tire, else infinite
+    cap: [f64; 4],
     inv_m_u: [f64; 4],
     /// pitch lever lambda_j: -a front, +b rear (MODEL.md §1)
     lambda: [f64; 4],
@@ -283,6 +314,11 @@ impl Car {
             c_nl: fr(p.c_nl_front, p.c_nl_rear),
             c_asym: fr(p.c_asym_front, p.c_asym_rear),
             k_tire: fr(p.k_tire_front, p.k_tire_rear),
+            l0: p.static_loads(),
+            cap: match p.tire_contact {
+                TireContact::Linear => [f64::INFINITY; 4],
+                TireContact::Unilateral => p.static_loads(),
+            },
             inv_m_u: fr(1.0 / p.m_u_front, 1.0 / p.m_u_rear),
             lambda: fr(-p.a, p.b),
             rho_half_s: RHO.map(|r| r * 0.5 * p.s),
@@ -294,10 +330,60 @@ impl Car {
         }
     }
 
+    /// The tire force F_t,j at tire extension v (MODEL.md §2, §11): k_tire v,
+    /// capped at the static load with the unilateral tire (the wheel flies
+    /// once the tire would pull harder than the load that compresses it).
+    /// The comparison keeps a NaN.
+    #[inline(always)]
+    pub fn tire_force(&self, j: usize, v: f64) -> f64 {
+        let f = self.k_tire[j] * v;
+        if f > self.cap[j] {
+            self.cap[j]
+        } else {
+            f
+        }
+    }
+
+    /// The static wheel loads L0_j (MODEL.md §11).
+    pub fn static_loads(&self) -> [f64; 4] {
+        self.l0
+    }
+
+    /// Whether the tires can leave the road (`tire_contact` = 1).
+    #[inline]
+    pub fn unilateral(&self) -> bool {
+        self.cap[0].is_finite()
+    }
+
+    /// The lift-off indicator of corner j at tire extension v (MODEL.md §11):
+    /// k_tire v - L0_j, >= 0 while the wheel flies.
+    #[inline]
+    pub fn lift_indicator(&self, j: usize, v: f64) -> f64 {
+        self.k_tire[j] * v - self.l0[j]
+    }
+
+    /// The tire's potential energy at extension v: the integral of F_t,j.
+    fn tire_energy(&self, j: usize, v: f64) -> f64 {
+        let (k, cap) = (self.k_tire[j], self.cap[j]);
+        if k * v > cap {
+            // linear up to the cap, then the constant force L0
+            cap * v - 0.5 * cap * cap / k
+        } else {
+            0.5 * k * v * v
+        }
+    }
+
     /// Suspension deflection rates u-dot_j (MODEL.md §1): the damper reversals are their roots.
     #[inline]
     pub fn deflection_rates(&self, x: &[f64], du: &mut [f64; 4]) {
         *du = self.kinematics(x).du;
+    }
+
+    /// Suspension deflection u_j of one corner (MODEL.md §1).
+    #[inline]
+    pub fn deflection(&self, x: &[f64; NX], j: usize) -> f64 {
+        let (s_th, s_ph) = (sin_cos(x[THETA]).0, sin_cos(x[PHI]).0);
+        x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - x[Z_U + j]
     }
 
     /// The weights of the body rates in u-dot_j at the angles whose cosines
@@ -404,7 +490,7 @@ impl Car {
             f.du[j] = du;
             f.f_spring[j] = self.spring(j, u);
             f.f_damper[j] = self.damper(j, du);
-            f.f_tire[j] = self.k_tire[j] * (z_u - road[j]);
+            f.f_tire[j] = self.tire_force(j, z_u - road[j]);
             f.p[j] = f.f_spring[j] + f.f_damper[j] - f_act[j];
         }
         f.cos_theta = c_th;
@@ -434,7 +520,7 @@ impl Car {
             let (u, du) = self.corner(x, j, (s_th, c_th), (s_ph, c_ph));
             rates[j] = du;
             let p = self.spring(j, u) + self.damper(j, du) - f_act[j];
-            let f_tire = self.k_tire[j] * (z_u - road[j]);
+            let f_tire = self.tire_force(j, z_u - road[j]);
             sum_p += p;
             sum_roll += self.rho_half_s[j] * p;
             sum_pitch += self.lambda[j] * p;
@@ -514,7 +600,7 @@ impl Car {
             e += 0.5 * m_u[j] * x[Z_U + j + VEL].powi(2)
                 + 0.5 * self.k_lin[j] * u * u
                 + 0.25 * self.k_nl[j] * u.powi(4)
-                + 0.5 * self.k_tire[j] * v * v;
+                + self.tire_energy(j, v);
         }
         let twist = x[PHI] - (x[Z_U + FL] - x[Z_U + FR]) * self.inv_s;
         e + 0.5 * self.k_bar * twist * twist

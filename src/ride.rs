@@ -11,35 +11,53 @@
 //! upward step  (s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2)  f5 = 2.37, f6 = 3.35 Hz, Q5 = Q6 = 0.91
 //! ```
 //!
-//! Each section is a second-order system in controllable canonical form
-//! (two states), driven by the output of the one before; the cascade has
-//! eight states and no direct feedthrough (the low pass has none). Its input
-//! is the body acceleration, its output the weighted acceleration.
+//! Each section is a second-order system with states scaled to the unit of
+//! its input (so that one absolute tolerance suits all eight states when
+//! the solver integrates them with the car's), driven by the output of the
+//! one before; the cascade has eight states and no direct feedthrough (the
+//! low pass has none). Its input is the body acceleration, its output the
+//! weighted acceleration.
 
 use std::f64::consts::{PI, SQRT_2};
 
 /// States of the W_k cascade.
 pub const N_WK: usize = 8;
 
-/// One section (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0), with states
-/// x1' = x2, x2' = u - a0 x1 - a1 x2 and output
-/// y = (b0 - b2 a0) x1 + (b1 - b2 a1) x2 + b2 u.
+/// The W_k filter of ISO 2631-1 (the one the run integrates).
+pub const WK_FILTER: Wk = Wk::new();
+
+/// One section d + (c1 w^2 + c2 w s) / (s^2 + (w/q) s + w^2): with
+/// z1 = w^2 x1, z2 = w x2 of the controllable canonical form, the states
+/// z1' = w z2, z2' = w (u - z1 - z2/q) and the output
+/// y = c1 z1 + c2 z2 + d u.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Section {
-    a0: f64,
-    a1: f64,
-    b0: f64,
-    b1: f64,
-    b2: f64,
+    w: f64,
+    inv_q: f64,
+    c1: f64,
+    c2: f64,
+    d: f64,
 }
 
 impl Section {
+    /// (b2 s^2 + b1 s + b0) / (s^2 + (w/q) s + w^2) in the scaled form.
+    const fn new(w: f64, q: f64, b0: f64, b1: f64, b2: f64) -> Section {
+        let inv_q = 1.0 / q;
+        Section {
+            w,
+            inv_q,
+            c1: b0 / (w * w) - b2,
+            c2: b1 / w - b2 * inv_q,
+            d: b2,
+        }
+    }
+
     /// The output and the two state derivatives for input `u`.
-    #[inline]
-    fn eval(&self, x: &[f64], u: f64, dx: &mut [f64]) -> f64 {
-        dx[0] = x[1];
-        dx[1] = u - self.a0 * x[0] - self.a1 * x[1];
-        (self.b0 - self.b2 * self.a0) * x[0] + (self.b1 - self.b2 * self.a1) * x[1] + self.b2 * u
+    #[inline(always)]
+    fn eval(&self, z: &[f64], u: f64, dz: &mut [f64]) -> f64 {
+        dz[0] = self.w * z[1];
+        dz[1] = self.w * (u - z[0] - z[1] * self.inv_q);
+        self.c1 * z[0] + self.c2 * z[1] + self.d * u
     }
 }
 
@@ -55,28 +73,36 @@ impl Default for Wk {
     }
 }
 
+/// 2 pi f
+const fn omega(f: f64) -> f64 {
+    2.0 * PI * f
+}
+
 impl Wk {
     /// The filter with the standard's frequencies and quality factors.
-    pub fn new() -> Wk {
-        let w = |f: f64| 2.0 * PI * f;
-        let (w1, w2, w3, w4, w5, w6) = (w(0.4), w(100.0), w(12.5), w(12.5), w(2.37), w(3.35));
+    pub const fn new() -> Wk {
+        let (w1, w2, w3, w4, w5, w6) = (
+            omega(0.4),
+            omega(100.0),
+            omega(12.5),
+            omega(12.5),
+            omega(2.37),
+            omega(3.35),
+        );
         let (q1, q4, q5, q6) = (1.0 / SQRT_2, 0.63, 0.91, 0.91);
-        let denominator = |w: f64, q: f64| (w * w, w / q);
-        let section =
-            |(a0, a1): (f64, f64), b0: f64, b1: f64, b2: f64| Section { a0, a1, b0, b1, b2 };
         Wk {
             sections: [
-                section(denominator(w1, q1), 0.0, 0.0, 1.0),
-                section(denominator(w2, q1), w2 * w2, 0.0, 0.0),
-                section(denominator(w4, q4), w4 * w4, w4 * w4 / w3, 0.0),
-                section(denominator(w6, q6), w5 * w5, w5 / q5, 1.0),
+                Section::new(w1, q1, 0.0, 0.0, 1.0),
+                Section::new(w4, q4, w4 * w4, w4 * w4 / w3, 0.0),
+                Section::new(w6, q6, w5 * w5, w5 / q5, 1.0),
+                Section::new(w2, q1, w2 * w2, 0.0, 0.0),
             ],
         }
     }
 
     /// The state derivative for the input `u` (the body acceleration), and
     /// the weighted output.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: &[f64; N_WK], u: f64, dx: &mut [f64; N_WK]) -> f64 {
         let mut y = u;
         for (k, s) in self.sections.iter().enumerate() {
@@ -93,16 +119,15 @@ impl Wk {
 
     /// |W_k(i 2 pi f)|, from the sections' transfer functions.
     pub fn gain(&self, f: f64) -> f64 {
-        let s = (0.0, 2.0 * PI * f);
-        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
-        let poly = |c0: f64, c1: f64, c2: f64| {
-            let s2 = mul(s, s);
-            (c0 + c1 * s.0 + c2 * s2.0, c1 * s.1 + c2 * s2.1)
-        };
+        let s = 2.0 * PI * f;
         let mut g = 1.0;
         for sec in &self.sections {
-            let (n, d) = (poly(sec.b0, sec.b1, sec.b2), poly(sec.a0, sec.a1, 1.0));
-            g *= n.0.hypot(n.1) / d.0.hypot(d.1);
+            // d + (c1 w^2 + i c2 w s) / (w^2 - s^2 + i (w/q) s)
+            let w = sec.w;
+            let (nr, ni) = (sec.c1 * w * w, sec.c2 * w * s);
+            let (dr, di) = (w * w - s * s, w * sec.inv_q * s);
+            let n = (nr + sec.d * dr, ni + sec.d * di);
+            g *= n.0.hypot(n.1) / dr.hypot(di);
         }
         g
     }

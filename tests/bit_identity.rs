@@ -149,6 +149,13 @@ enum Drive {
 
 fn instance(sc: &Scenario) -> Fmu {
     let fmu = Fmu::new("bit_identity");
+    // the golden hashes were written before the ride metrics existed; with
+    // them (the default) the solver controls eight more states
+    ok(
+        &fmu,
+        fmu.set_boolean(&[common::vr("ride_metrics")], &[0]),
+        "ride_metrics",
+    );
     for &(n, v) in sc.reals {
         fmu.set(n, v);
     }

@@ -34,6 +34,8 @@ pub struct Derived {
     pub acc: [f64; 3],
     pub defl: [f64; 4],
     pub f_tire: [f64; 4],
+    /// L0_j - F_t,j, the total vertical tire load (MODEL.md §11)
+    pub tire_load: [f64; 4],
     pub m_bar: f64,
     /// time derivative of the state (for fmi2GetRealOutputDerivatives)
     pub dx: [f64; NX],
@@ -44,8 +46,13 @@ impl Snapshot {
     pub fn is_finite(&self) -> bool {
         let s = &self.stats;
         let d = self.derived();
-        [self.t, d.m_bar, s.a_z_s_rms]
+        [self.t, d.m_bar, s.a_z_s_rms, s.a_z_s_wrms]
             .iter()
+            .chain(&d.tire_load)
+            .chain(&s.tire_load_min)
+            .chain(&s.airborne_time)
+            .chain(&s.f_tire_dyn_rms)
+            .chain(&s.defl_max)
             .chain(&self.x)
             .chain(&d.acc)
             .chain(&self.road)
@@ -93,6 +100,7 @@ impl Snapshot {
                 acc: [dx[Z_S + VEL], dx[PHI + VEL], dx[THETA + VEL]],
                 defl: f.u,
                 f_tire: f.f_tire,
+                tire_load: std::array::from_fn(|j| car.static_loads()[j] - f.f_tire[j]),
                 m_bar: f.m_bar,
                 dx,
             }

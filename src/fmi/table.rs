@@ -5,7 +5,7 @@
 //! value reference and no default is written twice.
 
 use super::Snapshot;
-use crate::model::{ANGLE_BOUND, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
+use crate::model::{TireContact, ANGLE_BOUND, FL, FR, NX, PHI, RL, RR, THETA, VEL, Z_S, Z_U};
 use crate::sim::{Config, Method, RoadMode, N_MAX, X0_NAMES};
 use std::sync::LazyLock;
 
@@ -407,8 +407,75 @@ pub static VARS: LazyLock<Vec<Var>> = LazyLock::new(|| {
     v.extend(mode_rows!(
         0 => "1", 1 => "2", 2 => "3", 3 => "4", 4 => "5", 5 => "6", 6 => "7"
     ));
+    // tire contact (MODEL.md §11) and ride metrics (§12), appended too
+    v.extend([
+        enum_param!("tire_contact", TireContact::Linear as i32 as f64, TireContact::Unilateral as i32 as f64, "Tire law: 0 = linear k_tire v, as the paper (may pull the wheel down); 1 = unilateral min(k_tire v, L0): the wheel leaves the road", car.tire_contact),
+        param!("g", "m/s2", POS, None, "Gravity, for the static wheel loads L0 of tire_contact = 1 and tire_load_*; > 0", car.g),
+        flag_param!("ride_metrics", "Integrate the ISO 2631-1 W_k filter and the ride statistics a_z_s_wrms, f_tire_dyn_rms_*, defl_max_* (false: they read 0 and cost nothing)", ride_metrics),
+    ]);
+    v.extend(corner_outputs!(
+        "tire_load_",
+        "N",
+        "Total vertical tire load L0 - F_t (>= 0 with tire_contact = 1)",
+        |o, j| o.derived().tire_load[j]
+    ));
+    v.extend(corner_outputs!(
+        "tire_load_min_",
+        "N",
+        "min of the tire load L0 - F_t over [stats_t_start, t]",
+        |o, j| o.stats.tire_load_min[j]
+    ));
+    v.extend(corner_outputs!(
+        "airborne_time_",
+        "s",
+        "Time with zero tire load over [stats_t_start, t] (0 with tire_contact = 0)",
+        |o, j| o.stats.airborne_time[j]
+    ));
+    v.push(output!(
+        "a_z_s_wrms",
+        "m/s2",
+        "RMS of the ISO 2631-1 W_k-weighted body heave acceleration over [stats_t_start, t] (ride_metrics)",
+        |o| o.stats.a_z_s_wrms
+    ));
+    v.extend(corner_outputs!(
+        "f_tire_dyn_rms_",
+        "N",
+        "RMS of the dynamic tire force F_t over [stats_t_start, t] (ride_metrics)",
+        |o, j| o.stats.f_tire_dyn_rms[j]
+    ));
+    v.extend(corner_outputs!(
+        "defl_max_",
+        "m",
+        "max |u| of the suspension deflection over [stats_t_start, t] (ride_metrics)",
+        |o, j| o.stats.defl_max[j]
+    ));
     v
 });
+
+/// Four output rows `$prefix` fl, fr, rl, rr, whose value `$e` reads
+/// corner `$j` of the snapshot `$o`.
+macro_rules! corner_outputs {
+    ($prefix:literal, $unit:literal, $desc:literal, |$o:ident, $j:ident| $e:expr) => {
+        [
+            corner_outputs!(@row $prefix, "fl", FL, $unit, $desc, |$o, $j| $e),
+            corner_outputs!(@row $prefix, "fr", FR, $unit, $desc, |$o, $j| $e),
+            corner_outputs!(@row $prefix, "rl", RL, $unit, $desc, |$o, $j| $e),
+            corner_outputs!(@row $prefix, "rr", RR, $unit, $desc, |$o, $j| $e),
+        ]
+    };
+    (@row $prefix:literal, $corner:literal, $k:expr, $unit:literal, $desc:literal, |$o:ident, $j:ident| $e:expr) => {
+        Var::output(
+            concat!($prefix, $corner),
+            $unit,
+            concat!($desc, ", corner ", $corner),
+            |$o: &Snapshot| {
+                let $j = $k;
+                $e
+            },
+        )
+    };
+}
+use corner_outputs;
 
 const STATE_UNITS: [&str; NX] = [
     "m", "rad", "rad", "m", "m", "m", "m", "m/s", "rad/s", "rad/s", "m/s", "m/s", "m/s", "m/s",

@@ -22,35 +22,8 @@ pub enum Method {
     Rk4 = 1,
 }
 
-/// An enumeration passed as an Integer parameter: its code, and the
-/// enumeration of a code (an unknown code is an error naming the parameter).
-macro_rules! int_enum {
-    ($ty:ident, $name:literal, $rule:literal, $($code:literal => $v:ident),+) => {
-        impl From<$ty> for i32 {
-            fn from(v: $ty) -> i32 {
-                v as i32
-            }
-        }
-
-        impl TryFrom<i32> for $ty {
-            type Error = ParamError;
-
-            fn try_from(code: i32) -> Result<$ty, ParamError> {
-                match code {
-                    $($code => Ok($ty::$v),)+
-                    _ => Err(ParamError {
-                        name: $name,
-                        value: code as f64,
-                        rule: $rule.into(),
-                    }),
-                }
-            }
-        }
-    };
-}
-
-int_enum!(RoadMode, "road_mode", "must be 0 (external) or 1 (square wave)", 0 => External, 1 => SquareWave);
-int_enum!(Method, "solver", "must be 0 (DOPRI5) or 1 (RK4)", 0 => Dopri5, 1 => Rk4);
+sim_base::int_enum!(RoadMode, "road_mode", "must be 0 (external) or 1 (square wave)", 0 => External, 1 => SquareWave);
+sim_base::int_enum!(Method, "solver", "must be 0 (DOPRI5) or 1 (RK4)", 0 => Dopri5, 1 => Rk4);
 
 /// Everything fixed before a run starts.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,6 +41,8 @@ pub struct Config {
     /// with the square-wave road, let the solver step past communication
     /// points and read them from its dense output
     pub look_ahead: bool,
+    /// integrate the W_k filter and the ride statistics (MODEL.md §12)
+    pub ride_metrics: bool,
     /// initial positions and velocities, in state order
     pub x0: [f64; NX],
     /// relative and absolute tolerance (fmi2SetupExperiment)
@@ -86,6 +61,7 @@ impl Default for Config {
             damper_events: true,
             sqrt_substitution: false,
             look_ahead: true,
+            ride_metrics: true,
             x0: [0.0; NX],
             tolerance: 1e-6,
         }
@@ -114,6 +90,28 @@ impl Config {
                 self.rk4_step > 0.0,
                 "must be finite and > 0",
             )?;
+        }
+        if self.sqrt_substitution && self.damper_events {
+            // the r-steps track the maxima of MODEL.md §6 only
+            let extra = [
+                ("ride_metrics", self.ride_metrics, "false"),
+                (
+                    "tire_contact",
+                    self.car.tire_contact != TireContact::Linear,
+                    "0",
+                ),
+            ];
+            for (name, on, off) in extra {
+                if on {
+                    return Err(ParamError {
+                        name: "sqrt_substitution",
+                        value: 1.0,
+                        rule: format!(
+                            "can be true only with {name} = {off} (docs/MODEL.md section 8)"
+                        ),
+                    });
+                }
+            }
         }
         for (i, &v) in self.x0.iter().enumerate() {
             check(X0_NAMES[i], v, true, "must be finite")?;

@@ -3,9 +3,11 @@
 //! native runner and the tests drive directly; it knows nothing of FMI.
 
 use crate::model::{
-    Car, CarParams, Forces, Kinematics, ParamError, ANGLE_BOUND, NX, PHI, THETA, VEL, Z_S, Z_U,
+    Car, CarParams, Forces, Kinematics, ParamError, TireContact, ANGLE_BOUND, NX, PHI, THETA, VEL,
+    Z_S, Z_U,
 };
 use crate::modes::Modes;
+use crate::ride::{N_WK, WK_FILTER};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, Counters, Dopri5, Rhs, SolverError, Step, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};
@@ -17,6 +19,7 @@ mod edges;
 mod events;
 #[cfg(test)]
 mod events_tests;
+mod facade;
 mod kink;
 mod persist;
 mod plant;
@@ -25,18 +28,21 @@ mod sqrt_step;
 mod stats;
 mod step;
 mod stepper;
+mod wheels;
 
 use crate::solver::{newton_root, quadratic_roots, quartic};
 pub use config::{Config, Inputs, Method, RoadMode, X0_NAMES};
 use edges::RoadEdges;
 use events::Indicators;
+pub use facade::Sim;
 use kink::*;
-pub use plant::NY;
 use plant::*;
+pub use plant::{NY, NY_RIDE};
 use reversal::Reversals;
 use stats::*;
 pub use stats::{Stats, N_MAX};
 use stepper::Stepper;
+use wheels::Wheels;
 
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,20 +96,20 @@ fn max_steps(span: f64) -> u64 {
 /// when the solver is about to step on from a point it passed, so that a
 /// failed step leaves it).
 #[derive(Debug, Clone, Default)]
-struct Now {
+struct Now<const N: usize> {
     t: f64,
-    x: Option<[f64; NY]>,
+    x: Option<[f64; N]>,
 }
 
-impl Now {
-    fn save(&self, w: &mut Writer, x: &[f64; NY]) {
+impl<const N: usize> Now<N> {
+    fn save(&self, w: &mut Writer, x: &[f64; N]) {
         w.f64(self.t);
         w.f64s(x);
     }
 
-    fn load(r: &mut Reader) -> Result<Now, BlobError> {
+    fn load(r: &mut Reader) -> Result<Now<N>, BlobError> {
         let t = r.f64()?;
-        let x: [f64; NY] = r.f64s()?;
+        let x: [f64; N] = r.f64s()?;
         if !t.is_finite() || !x.iter().all(|v| v.is_finite()) {
             return Err(BlobError::Invalid("current point"));
         }
@@ -111,36 +117,38 @@ impl Now {
     }
 }
 
-/// A simulation run: the driver of its parts, each of which owns its state.
+/// A simulation run with `N` solver states (the layouts of `plant.rs`):
+/// the driver of its parts, each of which owns its state.
 #[derive(Debug, Clone)]
-pub struct Sim {
-    pub cfg: Config,
-    pub inputs: Inputs,
+pub(crate) struct Run<const N: usize> {
+    /// the configuration the run was started with
+    cfg: Config,
+    inputs: Inputs,
     /// shared with the output snapshots, which compute forces from it lazily
     car: Arc<Car>,
     /// the linear modes of `car`, computed at each start (MODEL.md §10)
     modes: Arc<Modes>,
     /// the solver, with the kinematics of its state
-    stepper: Stepper,
+    stepper: Stepper<N>,
     /// the square wave's edges (time events) and the road of the last step
     road: RoadEdges,
     /// the statistics window and how far it has been taken
     stats: Window,
     /// damper reversals (state events) and the steps next to them
     reversals: Reversals,
-    now: Now,
+    now: Now<N>,
     /// the inputs changed at the current time: land on the next point
     inputs_changed: bool,
     started: bool,
 }
 
-impl Sim {
-    pub fn new(cfg: Config) -> Sim {
+impl<const N: usize> Run<N> {
+    pub fn new(cfg: Config) -> Run<N> {
         let car = Arc::new(Car::new(&cfg.car));
-        Sim {
+        Run {
             car,
             modes: Arc::default(),
-            stepper: Stepper::new(cfg.tolerance, [1.0; NY]),
+            stepper: Stepper::new(cfg.tolerance, [1.0; N]),
             road: RoadEdges::new(None),
             stats: Window::starting_at(0.0),
             reversals: Reversals::default(),
@@ -159,11 +167,8 @@ impl Sim {
         self.car = Arc::new(Car::new(&self.cfg.car));
         self.modes = Arc::new(Modes::of(&self.car));
         let tol = self.tol();
-        let mut weight = [1.0; NY];
-        weight[Q] = 0.0;
-        weight[PAD] = 0.0;
-        self.stepper = Stepper::new(tol, weight);
-        let mut y = [0.0; NY];
+        self.stepper = Stepper::new(tol, weights::<N>());
+        let mut y = [0.0; N];
         y[..NX].copy_from_slice(&self.cfg.x0);
         self.stepper.restart(t0, y);
         self.road = RoadEdges::new(match self.cfg.road_mode {
@@ -183,6 +188,11 @@ impl Sim {
         Ok(())
     }
 
+    /// The inputs in force.
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
     pub fn is_started(&self) -> bool {
         self.started
     }
@@ -195,7 +205,7 @@ impl Sim {
     /// The solver state at the current time: the step's end, or its dense
     /// output when the solver has looked ahead (a communication point inside
     /// a step costs nothing until something is read there).
-    fn state_now(&self) -> [f64; NY] {
+    fn state_now(&self) -> [f64; N] {
         self.now.x.unwrap_or_else(|| self.state_at(self.now.t))
     }
 
@@ -207,7 +217,7 @@ impl Sim {
 
     /// The state at `a` within the solver's last step: its start, its end,
     /// or its dense output between.
-    fn state_at(&self, a: f64) -> [f64; NY] {
+    fn state_at(&self, a: f64) -> [f64; N] {
         if a == self.stepper.last_step().0 {
             *self.stepper.step_start_state()
         } else if a == self.stepper.t() {
@@ -420,6 +430,9 @@ impl Sim {
                 }
                 self.reversals.kink = KinkGrowth::NONE;
                 self.road.pending = true;
+                if self.stats.open {
+                    self.wheels_after_edge();
+                }
             }
         }
         if !self.stats.open && brk >= self.cfg.stats_t_start {
@@ -465,7 +478,7 @@ mod tests {
                     }; 4];
                     sim.set_inputs(Inputs {
                         f_act,
-                        ..sim.inputs
+                        ..*sim.inputs()
                     });
                 }
                 sim.advance(k as f64 * 1e-3).unwrap();
@@ -511,7 +524,10 @@ mod tests {
                         slope: 0.0,
                         t0: (k - 1) as f64 * 1e-3,
                     }; 4];
-                    sim.set_inputs(Inputs { road, ..sim.inputs });
+                    sim.set_inputs(Inputs {
+                        road,
+                        ..*sim.inputs()
+                    });
                 }
                 sim.advance(k as f64 * 1e-3).unwrap();
             }

@@ -4,7 +4,7 @@
 
 use super::*;
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// Saves everything that affects the rest of the run.
     pub fn save(&self, w: &mut Writer) {
         self.inputs.save(w);
@@ -17,11 +17,11 @@ impl Sim {
         w.bool(self.started);
     }
 
-    /// The inverse of [`Sim::save`], for a configuration read before it;
+    /// The inverse of [`Run::save`], for a configuration read before it;
     /// refuses a configuration the run would refuse, by name.
-    pub fn load(cfg: Config, r: &mut Reader) -> Result<Sim, BlobError> {
+    pub fn load(cfg: Config, r: &mut Reader) -> Result<Run<N>, BlobError> {
         cfg.validate().map_err(BlobError::Parameter)?;
-        let mut sim = Sim::new(cfg);
+        let mut sim = Run::new(cfg);
         sim.inputs = Inputs::load(r)?;
         sim.stepper = Stepper::load(r)?;
         sim.road = RoadEdges::load(&sim.cfg.wave, r)?;

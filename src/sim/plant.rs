@@ -4,18 +4,74 @@
 
 use super::*;
 
-/// Solver state size: the 14 mechanical states, the quadrature of a_z_s^2
-/// and one idle component (always 0, out of the error control) that makes
-/// the solver's loops run over pairs, so that they vectorise.
+/// Solver state size without the ride metrics: the 14 mechanical states,
+/// the quadrature of a_z_s^2 and one idle component (always 0, out of the
+/// error control) that makes the solver's loops run over pairs, so that
+/// they vectorise.
 pub const NY: usize = NX + 2;
 
-pub(super) const Q: usize = NX;
+/// Solver state size with the ride metrics (MODEL.md §12): the mechanical
+/// states, the quadrature of a_z_s^2, the eight W_k states (under the error
+/// control, MODEL.md §12), the quadrature of the weighted a_z_s^2 and those
+/// of the four F_t,j^2.
+pub const NY_RIDE: usize = QT + 4;
 
+/// int a_z_s^2 dt (both layouts)
+pub(super) const Q: usize = NX;
+/// the idle component (without the ride metrics)
 pub(super) const PAD: usize = NX + 1;
+/// the first W_k state (with the ride metrics)
+pub(super) const WK: usize = NX + 1;
+/// int a_w^2 dt, a_w the weighted a_z_s (with the ride metrics)
+pub(super) const QW: usize = WK + N_WK;
+/// int F_t,fl^2 dt, then fr, rl, rr (with the ride metrics)
+pub(super) const QT: usize = QW + 1;
+
+/// Whether the layout of `N` states carries the ride metrics.
+#[inline(always)]
+pub(super) const fn rides(n: usize) -> bool {
+    n == NY_RIDE
+}
+
+/// The angular frequency (rad/s) that turns the position tolerance into
+/// the absolute tolerance of the W_k states, which are accelerations
+/// (m/s2): tol m of travel at 5 Hz, the middle of the car's band, is
+/// tol (2 pi 5)^2 m/s2. Measured (docs/MODEL.md §12): with it the ride
+/// metrics cost 7 % more steps at tol 1e-6 and a_z_s_wrms is within
+/// 10 tol; with tol m/s2 it would take 2.4 times the steps.
+const OMEGA_REF: f64 = 2.0 * std::f64::consts::PI * 5.0;
+
+/// The absolute tolerances of the layout of `N` states for tolerance
+/// `tol`: tol for the mechanical states (m, rad, m/s, rad/s) and the
+/// quadratures, tol OMEGA_REF^2 for the W_k states.
+pub(super) fn abs_tolerances<const N: usize>(tol: f64) -> [f64; N] {
+    std::array::from_fn(|i| {
+        if rides(N) && (WK..QW).contains(&i) {
+            tol * OMEGA_REF * OMEGA_REF
+        } else {
+            tol
+        }
+    })
+}
+
+/// The error weights of the layout of `N` states: 1 for the mechanical and
+/// the W_k states, 0 for the quadratures and the idle component (they are
+/// integrated outside the error control).
+pub(super) fn weights<const N: usize>() -> [f64; N] {
+    debug_assert!(N == NY || N == NY_RIDE, "no layout of {N} states");
+    std::array::from_fn(|i| {
+        let filter = rides(N) && (WK..QW).contains(&i);
+        if i < NX || filter {
+            1.0
+        } else {
+            0.0
+        }
+    })
+}
 
 /// The right-hand side seen by the solver over one smooth stretch: road and
 /// actuator inputs fixed or ramped, statistics window open or not.
-pub(super) struct Plant<'a> {
+pub(super) struct Plant<'a, const N: usize> {
     pub(super) car: &'a Car,
     pub(super) road: [Ramp; 4],
     pub(super) f_act: [Ramp; 4],
@@ -29,49 +85,70 @@ pub(super) struct Plant<'a> {
     pub(super) last: Cell<Option<Kinematics>>,
 }
 
-impl Plant<'_> {
+impl<const N: usize> Plant<'_, N> {
     /// y' = f(t, y), and the kinematics it used.
     #[inline(always)]
-    fn eval(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) -> Kinematics {
-        let kin = if self.ramps {
+    fn eval(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> Kinematics {
+        let (kin, road) = if self.ramps {
             let (road, f_act) = (self.road.map(|r| r.at(t)), self.f_act.map(|r| r.at(t)));
-            self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX])
+            let kin = self.car.rhs(&y[..NX], &road, &f_act, &mut dy[..NX]);
+            (kin, road)
         } else {
-            self.car
-                .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX])
+            let kin = self
+                .car
+                .rhs(&y[..NX], &self.road_value, &self.f_act_value, &mut dy[..NX]);
+            (kin, self.road_value)
         };
         let a = dy[Z_S + VEL];
         dy[Q] = if self.quadrature { a * a } else { 0.0 };
-        dy[PAD] = 0.0;
+        if rides(N) {
+            self.ride(y, &road, a, dy);
+        } else {
+            dy[PAD] = 0.0;
+        }
         kin
+    }
+
+    /// The ride metrics' part of y' (MODEL.md §12): the W_k filter driven
+    /// by a_z_s, and the quadratures of its output and of F_t,j, squared.
+    #[inline(always)]
+    fn ride(&self, y: &[f64; N], road: &[f64; 4], a: f64, dy: &mut [f64; N]) {
+        let (x, dx) = (&y[WK..QW], &mut dy[WK..QW]);
+        let a_w = WK_FILTER.eval(x.try_into().unwrap(), a, dx.try_into().unwrap());
+        let on = if self.quadrature { 1.0 } else { 0.0 };
+        dy[QW] = on * a_w * a_w;
+        for j in 0..4 {
+            let f = self.car.tire_force(j, y[Z_U + j] - road[j]);
+            dy[QT + j] = on * f * f;
+        }
     }
 }
 
-impl Rhs<NY> for Plant<'_> {
+impl<const N: usize> Rhs<N> for Plant<'_, N> {
     #[inline]
-    fn rhs(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+    fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         self.eval(t, y, dy);
     }
 
     /// Keeps the kinematics of the new state (read by `Stepper::kin`).
     #[inline]
-    fn rhs_at_step_end(&self, t: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+    fn rhs_at_step_end(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         self.last.set(Some(self.eval(t, y, dy)));
     }
 }
 
 /// The plant seen through the time map of a step next to a damper reversal
 /// at t*: t = t* - (sigma0 - r)^2 before it (`pre`), t = t* + r^2 after it.
-pub(super) struct Warp<'a> {
-    pub(super) plant: &'a Plant<'a>,
+pub(super) struct Warp<'a, const N: usize> {
+    pub(super) plant: &'a Plant<'a, N>,
     pub(super) t_star: f64,
     pub(super) sigma0: f64,
     pub(super) pre: bool,
 }
 
-impl Rhs<NY> for Warp<'_> {
+impl<const N: usize> Rhs<N> for Warp<'_, N> {
     #[inline]
-    fn rhs(&self, r: f64, y: &[f64; NY], dy: &mut [f64; NY]) {
+    fn rhs(&self, r: f64, y: &[f64; N], dy: &mut [f64; N]) {
         let (t, dtdr) = if self.pre {
             let s = self.sigma0 - r;
             (self.t_star - s * s, 2.0 * s)
@@ -85,7 +162,7 @@ impl Rhs<NY> for Warp<'_> {
     }
 }
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// The right-hand side for the current smooth stretch. Takes the fields
     /// it reads so that the solver can be borrowed mutably beside it.
     pub(super) fn plant<'a>(
@@ -93,7 +170,7 @@ impl Sim {
         edges: &Option<EdgeTracker>,
         inputs: &Inputs,
         quadrature: bool,
-    ) -> Plant<'a> {
+    ) -> Plant<'a, N> {
         let road = match edges {
             Some(e) => e.heights().map(Ramp::constant),
             None => inputs.road,

@@ -102,7 +102,7 @@ pub(super) struct DuPoly {
 }
 
 impl DuPoly {
-    fn new(ode: &Dopri5<NY>) -> DuPoly {
+    fn new<const N: usize>(ode: &Dopri5<N>) -> DuPoly {
         DuPoly {
             p: DU_INDEX.map(|i| ode.dense_poly(i)),
         }
@@ -124,7 +124,7 @@ impl DuPoly {
     }
 }
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// The indicators of the damper reversals at the solver's state: u-dot_j.
     pub(super) fn du_now(&self) -> [f64; 4] {
         let mut du = [0.0; 4];
@@ -313,7 +313,7 @@ impl Sim {
     /// record; with the corners that reverse there.
     pub(super) fn reversal_in(
         &self,
-        ode: &Dopri5<NY>,
+        ode: &Dopri5<N>,
         du: &[f64; 4],
         skip: &[bool; 4],
     ) -> Option<(f64, [bool; 4])> {
@@ -326,7 +326,7 @@ impl Sim {
     /// s. Apart from the sign test that calls it (most steps have no root):
     /// inlined, the dense polynomials it needs were computed on every step.
     #[inline(never)]
-    pub(super) fn reversal_root(&self, ode: &Dopri5<NY>, j: usize) -> f64 {
+    pub(super) fn reversal_root(&self, ode: &Dopri5<N>, j: usize) -> f64 {
         let (r0, h) = ode.last_step();
         let p = DuPoly::new(ode);
         // in the step's normalised time s, to round-off in t

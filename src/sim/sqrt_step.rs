@@ -12,7 +12,7 @@ use super::*;
 /// How long after a reversal the steps stay in r, in tentative steps.
 pub(super) const POST_SPAN: f64 = 3.0;
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// Integrates across a reversal at about `t_root` in r (module doc);
     /// returns the corners that sit on a reversal at the end.
     pub(super) fn cross_reversal(
@@ -57,7 +57,7 @@ impl Sim {
                     track_max(&mut max, &w);
                 }
             }
-            let mut f = [0.0; NY];
+            let mut f = [0.0; N];
             plant.rhs(t_star, w.y(), &mut f);
             w.add_work(Counters {
                 nfev: 1,
@@ -103,7 +103,7 @@ impl Sim {
             } else {
                 r_end
             };
-            let mut w = self.stepper.twin(0.0, y_star, [0.0; NY], h_first);
+            let mut w = self.stepper.twin(0.0, y_star, [0.0; N], h_first);
             let mut first = true;
             let mut r_stop = r_end;
             while w.t() < r_stop {

@@ -7,7 +7,8 @@ use super::*;
 /// Positions whose maxima are tracked (MODEL.md §6): z_s, phi, theta, z_u_fl..rr.
 pub const N_MAX: usize = 7;
 
-/// Permanent-regime statistics (MODEL.md §6).
+/// Permanent-regime statistics (MODEL.md §6, §11, §12); all 0 before the
+/// window opens.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stats {
     pub open: bool,
@@ -15,6 +16,16 @@ pub struct Stats {
     pub max: [f64; N_MAX],
     /// sqrt((1/T) int a_z_s^2 dt)
     pub a_z_s_rms: f64,
+    /// min of the tire load L0_j - F_t,j (MODEL.md §11)
+    pub tire_load_min: [f64; 4],
+    /// seconds with zero tire load (MODEL.md §11)
+    pub airborne_time: [f64; 4],
+    /// RMS of the W_k-weighted a_z_s (MODEL.md §12; with the ride metrics)
+    pub a_z_s_wrms: f64,
+    /// RMS of F_t,j (MODEL.md §12; with the ride metrics)
+    pub f_tire_dyn_rms: [f64; 4],
+    /// max |u_j| (MODEL.md §12; with the ride metrics)
+    pub defl_max: [f64; 4],
 }
 
 /// The statistics window as the run keeps it: whether it is open, the
@@ -24,6 +35,7 @@ pub struct Stats {
 pub(super) struct Window {
     pub(super) open: bool,
     pub(super) max: [f64; N_MAX],
+    pub(super) wheels: Wheels,
     pub(super) tracked_to: f64,
 }
 
@@ -33,6 +45,7 @@ impl Window {
         Window {
             open: false,
             max: [0.0; N_MAX],
+            wheels: Wheels::default(),
             tracked_to: t,
         }
     }
@@ -41,17 +54,20 @@ impl Window {
     pub(super) fn close(&mut self) {
         self.open = false;
         self.max = [0.0; N_MAX];
+        self.wheels = Wheels::default();
     }
 
     pub(super) fn save(&self, w: &mut Writer) {
         w.bool(self.open);
         w.f64s(&self.max);
+        self.wheels.save(w);
         w.f64(self.tracked_to);
     }
 
     pub(super) fn load(r: &mut Reader) -> Result<Window, BlobError> {
         let open = r.bool()?;
         let max: [f64; N_MAX] = r.f64s()?;
+        let wheels = Wheels::load(r)?;
         let tracked_to = r.f64()?;
         if !max.iter().all(|m| m.is_finite() && *m >= 0.0) || !tracked_to.is_finite() {
             return Err(BlobError::Invalid("statistics"));
@@ -59,6 +75,7 @@ impl Window {
         Ok(Window {
             open,
             max,
+            wheels,
             tracked_to,
         })
     }
@@ -79,7 +96,7 @@ const _: () = {
 /// Maxima over the last step of `ode` (in its own independent variable):
 /// the end value, and any interior extremum where the velocity of the dense
 /// output changes sign (MODEL.md §6).
-pub(super) fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
+pub(super) fn track_max<const N: usize>(max: &mut [f64; N_MAX], ode: &Dopri5<N>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {
         track_max_between(max, ode, t0, ode.step_start_state(), ode.t(), ode.y());
@@ -90,13 +107,13 @@ pub(super) fn track_max(max: &mut [f64; N_MAX], ode: &Dopri5<NY>) {
 /// variable, t or r), from the states `x_a`, `x_b` there: the value at b and
 /// any extremum inside where the velocity changes sign (found on the dense
 /// output).
-pub(super) fn track_max_between(
+pub(super) fn track_max_between<const N: usize>(
     max: &mut [f64; N_MAX],
-    ode: &Dopri5<NY>,
+    ode: &Dopri5<N>,
     a: f64,
-    x_a: &[f64; NY],
+    x_a: &[f64; N],
     b: f64,
-    x_b: &[f64; NY],
+    x_b: &[f64; N],
 ) {
     // the tracked positions are the first N_MAX states (MAX_INDEX), their
     // velocities VEL later: the values and the sign tests side by side
@@ -141,7 +158,7 @@ pub(super) fn track_max_between(
     }
 }
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// The statistics up to the current time: those taken up to the last
     /// step boundary, and the rest of the way from the dense output.
     pub fn stats(&self) -> Stats {
@@ -156,25 +173,39 @@ impl Sim {
     }
 
     /// [`Sim::stats`] with the state now, `y`, known.
-    pub(super) fn stats_with(&self, y: &[f64; NY]) -> Stats {
+    pub(super) fn stats_with(&self, y: &[f64; N]) -> Stats {
         let span = self.now.t - self.cfg.stats_t_start;
         if !self.stats.open || span < 0.0 {
             return Stats::default();
         }
-        let mut s = Stats {
-            open: true,
-            max: self.stats.max,
-            a_z_s_rms: 0.0,
-        };
+        let (mut max, mut wheels) = (self.stats.max, self.stats.wheels);
         let (a, b) = (self.stats.tracked_to, self.now.t);
         if b > a && self.stepper.last_step().1 > 0.0 {
-            track_max_between(&mut s.max, &self.stepper, a, &self.state_at(a), b, y);
+            let x_a = self.state_at(a);
+            track_max_between(&mut max, &self.stepper, a, &x_a, b, y);
+            self.track_wheels(&mut wheels, a, &x_a, b, y);
         }
-        s.a_z_s_rms = if span > 0.0 {
-            (y[Q] / span).max(0.0).sqrt()
-        } else {
-            0.0
+        let rms = |q: f64| {
+            if span > 0.0 {
+                (q / span).max(0.0).sqrt()
+            } else {
+                0.0
+            }
         };
+        let l0 = self.car.static_loads();
+        let mut s = Stats {
+            open: true,
+            max,
+            a_z_s_rms: rms(y[Q]),
+            tire_load_min: std::array::from_fn(|j| l0[j] - self.car.tire_force(j, wheels.v_max[j])),
+            airborne_time: wheels.airborne,
+            ..Stats::default()
+        };
+        if rides(N) {
+            s.a_z_s_wrms = rms(y[QW]);
+            s.f_tire_dyn_rms = std::array::from_fn(|j| rms(y[QT + j]));
+            s.defl_max = wheels.defl_max;
+        }
         s
     }
 
@@ -184,6 +215,12 @@ impl Sim {
             *m = self.stepper.y()[i].abs();
         }
         self.stepper.set_quadrature(Q, 0.0);
+        if rides(N) {
+            for i in QW..QT + 4 {
+                self.stepper.set_quadrature(i, 0.0);
+            }
+        }
+        self.open_wheels();
         // nothing before the window counts
         self.stats.tracked_to = self.stepper.t();
     }
@@ -198,12 +235,15 @@ impl Sim {
     }
 
     /// [`Sim::track_to`] with the state at b known.
-    pub(super) fn track_to_state(&mut self, b: f64, x_b: &[f64; NY]) {
+    pub(super) fn track_to_state(&mut self, b: f64, x_b: &[f64; N]) {
         let a = self.stats.tracked_to;
         if b > a {
             if self.stats.open && self.stepper.last_step().1 > 0.0 {
                 let x_a = self.state_at(a);
                 track_max_between(&mut self.stats.max, &self.stepper, a, &x_a, b, x_b);
+                let mut wheels = self.stats.wheels;
+                self.track_wheels(&mut wheels, a, &x_a, b, x_b);
+                self.stats.wheels = wheels;
             }
             self.stats.tracked_to = b;
         }
@@ -211,7 +251,7 @@ impl Sim {
 
     /// Maxima over the last RK4 step from the cubic Hermite interpolant of
     /// position and velocity.
-    pub(super) fn update_max_hermite(&mut self, y0: &[f64; NY], h: f64) {
+    pub(super) fn update_max_hermite(&mut self, y0: &[f64; N], h: f64) {
         let y1 = *self.stepper.y();
         for (k, &i) in MAX_INDEX.iter().enumerate() {
             let (p0, p1, v0, v1) = (y0[i], y1[i], y0[i + VEL] * h, y1[i + VEL] * h);

@@ -2,7 +2,7 @@
 
 use super::*;
 
-impl Sim {
+impl<const N: usize> Run<N> {
     /// A solver step that hands back a too-large trial if a damper reversal
     /// (sign change of u-dot_j) explains it.
     pub(super) fn solver_step_probed(
@@ -142,6 +142,7 @@ impl Sim {
         let (y0, h) = self.stepper.rk4(&plant, limit, self.cfg.rk4_step)?;
         if self.stats.open {
             self.update_max_hermite(&y0, h);
+            self.track_wheels_rk4(h);
         }
         self.stats.tracked_to = self.stepper.t();
         Ok(())

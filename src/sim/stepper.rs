@@ -8,7 +8,7 @@
 //! belong to the solver's state, so every operation that moves the state
 //! goes through this type, which keeps or drops them itself.
 
-use super::plant::{Plant, NY};
+use super::plant::{abs_tolerances, Plant};
 use crate::model::{Car, Kinematics, NX};
 use crate::solver::{rk4_step, Counters, Dopri5, Rhs, SolverError, Step};
 use sim_base::blob::{BlobError, Reader, Writer};
@@ -17,29 +17,30 @@ use std::ops::Deref;
 /// DOPRI5 with the kinematics of its state; reads go to the solver
 /// ([`Deref`]), changes through the methods here.
 #[derive(Debug, Clone)]
-pub(super) struct Stepper {
-    ode: Dopri5<NY>,
+pub(super) struct Stepper<const N: usize> {
+    ode: Dopri5<N>,
     /// the kinematics at `ode.y()`, when known
     kin: Option<Kinematics>,
     /// work of the fixed-step RK4 (evaluations, steps)
     rk4: Counters,
 }
 
-impl Deref for Stepper {
-    type Target = Dopri5<NY>;
+impl<const N: usize> Deref for Stepper<N> {
+    type Target = Dopri5<N>;
 
     #[inline]
-    fn deref(&self) -> &Dopri5<NY> {
+    fn deref(&self) -> &Dopri5<N> {
         &self.ode
     }
 }
 
-impl Stepper {
-    /// A solver for relative and absolute tolerance `tol`; the components
-    /// with `weight` 0 are integrated outside the error control.
-    pub(super) fn new(tol: f64, weight: [f64; NY]) -> Stepper {
+impl<const N: usize> Stepper<N> {
+    /// A solver for relative tolerance `tol` and the absolute tolerances of
+    /// the layout ([`abs_tolerances`]); the components with `weight` 0 are
+    /// integrated outside the error control.
+    pub(super) fn new(tol: f64, weight: [f64; N]) -> Stepper<N> {
         Stepper {
-            ode: Dopri5::new(tol, [tol; NY], weight),
+            ode: Dopri5::new(tol, abs_tolerances::<N>(tol), weight),
             kin: None,
             rk4: Counters::default(),
         }
@@ -48,7 +49,7 @@ impl Stepper {
     /// The kinematics after a step with `plant`: those of its last stage, at
     /// the new state (unknown if the step failed; unchanged if it took none).
     #[inline]
-    fn keep(&mut self, step: &Result<Step, SolverError>, plant: &Plant) {
+    fn keep(&mut self, step: &Result<Step, SolverError>, plant: &Plant<N>) {
         match step {
             Ok(s) if s.h > 0.0 => self.kin = plant.last.get(),
             Ok(_) => {}
@@ -58,14 +59,14 @@ impl Stepper {
 
     /// One step towards `limit` (see [`Dopri5::step`]).
     #[inline]
-    pub(super) fn step(&mut self, plant: &Plant, limit: f64) -> Result<Step, SolverError> {
+    pub(super) fn step(&mut self, plant: &Plant<N>, limit: f64) -> Result<Step, SolverError> {
         let step = self.ode.step(plant, limit);
         self.keep(&step, plant);
         step
     }
 
     /// One step aimed at `t` (see [`Dopri5::step_to`]).
-    pub(super) fn step_to(&mut self, plant: &Plant, t: f64) -> Result<Step, SolverError> {
+    pub(super) fn step_to(&mut self, plant: &Plant<N>, t: f64) -> Result<Step, SolverError> {
         let step = self.ode.step_to(plant, t);
         self.keep(&step, plant);
         step
@@ -76,9 +77,9 @@ impl Stepper {
     #[inline]
     pub(super) fn step_probed(
         &mut self,
-        plant: &Plant,
+        plant: &Plant<N>,
         limit: f64,
-        probe: impl Fn(&[f64; NY]) -> bool,
+        probe: impl Fn(&[f64; N]) -> bool,
     ) -> Result<Step, SolverError> {
         let step = self.ode.step_probed(plant, limit, probe);
         self.keep(&step, plant);
@@ -92,13 +93,13 @@ impl Stepper {
     }
 
     /// Restarts at (t, y).
-    pub(super) fn restart(&mut self, t: f64, y: [f64; NY]) {
+    pub(super) fn restart(&mut self, t: f64, y: [f64; N]) {
         self.ode.restart(t, y);
         self.kin = None;
     }
 
     /// Restarts at (t, y) with f(t, y) known.
-    pub(super) fn restart_with(&mut self, t: f64, y: [f64; NY], f: [f64; NY]) {
+    pub(super) fn restart_with(&mut self, t: f64, y: [f64; N], f: [f64; N]) {
         self.ode.restart_with(t, y, f);
         self.kin = None;
     }
@@ -144,17 +145,17 @@ impl Stepper {
     /// the step's start and the step's size.
     pub(super) fn rk4(
         &mut self,
-        plant: &Plant,
+        plant: &Plant<N>,
         limit: f64,
         h: f64,
-    ) -> Result<([f64; NY], f64), SolverError> {
+    ) -> Result<([f64; N], f64), SolverError> {
         let span = limit - self.ode.t();
         let lands = h >= span * (1.0 - 1e-9);
         let h = if lands { span } else { h };
         let (t0, y0) = (self.ode.t(), *self.ode.y());
         let y1 = rk4_step(plant, t0, &y0, h, &mut self.rk4.nfev);
         let t1 = if lands { limit } else { t0 + h };
-        let mut f1 = [0.0; NY];
+        let mut f1 = [0.0; N];
         plant.rhs(t1, &y1, &mut f1);
         self.rk4.nfev += 1;
         if !y1.iter().chain(&f1).all(|v| v.is_finite()) {
@@ -180,7 +181,7 @@ impl Stepper {
     }
 
     /// The inverse of [`Stepper::save`]; the kinematics are computed anew.
-    pub(super) fn load(r: &mut Reader) -> Result<Stepper, BlobError> {
+    pub(super) fn load(r: &mut Reader) -> Result<Stepper<N>, BlobError> {
         let ode = Dopri5::load(r)?;
         let rk4 = Counters {
             nfev: r.u64()?,

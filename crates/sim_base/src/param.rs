@@ -38,3 +38,31 @@ pub fn check(
         })
     }
 }
+
+/// An enumeration passed as an Integer parameter: its code, and the
+/// enumeration of a code (an unknown code is an error naming the parameter).
+#[macro_export]
+macro_rules! int_enum {
+    ($ty:ident, $name:literal, $rule:literal, $($code:literal => $v:ident),+) => {
+        impl From<$ty> for i32 {
+            fn from(v: $ty) -> i32 {
+                v as i32
+            }
+        }
+
+        impl TryFrom<i32> for $ty {
+            type Error = $crate::ParamError;
+
+            fn try_from(code: i32) -> Result<$ty, $crate::ParamError> {
+                match code {
+                    $($code => Ok($ty::$v),)+
+                    _ => Err($crate::ParamError {
+                        name: $name,
+                        value: code as f64,
+                        rule: $rule.into(),
+                    }),
+                }
+            }
+        }
+    };
+}

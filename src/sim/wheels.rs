@@ -1,0 +1,178 @@
+//! The wheels' statistics over the window (MODEL.md §11-12), exact to the
+//! solver tolerance like the maxima of `stats.rs`: the largest tire
+//! extension v_j (for `tire_load_min_*`), the suspension travel used
+//! (`defl_max_*`, with the ride metrics) and the time each wheel flies
+//! (`airborne_time_*`, with the unilateral tire). Between two points of a
+//! step they come from its dense output; steps end on every lift-off and
+//! touchdown, so a wheel flies over a whole step or not at all.
+
+use super::*;
+
+/// What the window keeps of the wheels.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(super) struct Wheels {
+    /// max of v_j = Z_u,j - z_road,j over the window
+    pub(super) v_max: [f64; 4],
+    /// max |u_j| over the window (with the ride metrics; else 0)
+    pub(super) defl_max: [f64; 4],
+    /// seconds of the window with zero tire load
+    pub(super) airborne: [f64; 4],
+}
+
+impl Wheels {
+    pub(super) fn save(&self, w: &mut Writer) {
+        w.f64s(&self.v_max);
+        w.f64s(&self.defl_max);
+        w.f64s(&self.airborne);
+    }
+
+    pub(super) fn load(r: &mut Reader) -> Result<Wheels, BlobError> {
+        let wheels = Wheels {
+            v_max: r.f64s()?,
+            defl_max: r.f64s()?,
+            airborne: r.f64s()?,
+        };
+        let non_negative = wheels.defl_max.iter().chain(&wheels.airborne);
+        if !wheels.v_max.iter().all(|v| v.is_finite())
+            || !non_negative.into_iter().all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return Err(BlobError::Invalid("wheel statistics"));
+        }
+        Ok(wheels)
+    }
+}
+
+impl<const N: usize> Run<N> {
+    /// The road under the solver's last step, as ramps in t (constant on
+    /// the square wave, whose edges end steps).
+    pub(super) fn step_road(&self) -> [Ramp; 4] {
+        match &self.road.edges {
+            Some(_) => self.road.seg.map(Ramp::constant),
+            None => self.inputs.road,
+        }
+    }
+
+    /// The wheels' statistics at the window's opening: the values now.
+    pub(super) fn open_wheels(&mut self) {
+        let y = *self.stepper.y();
+        let road = self.solver_road();
+        let mut w = Wheels {
+            v_max: std::array::from_fn(|j| y[Z_U + j] - road[j]),
+            ..Wheels::default()
+        };
+        if rides(N) {
+            let x: &[f64; NX] = y[..NX].try_into().unwrap();
+            w.defl_max = std::array::from_fn(|j| self.car.deflection(x, j).abs());
+        }
+        self.stats.wheels = w;
+    }
+
+    /// After a road edge at the solver's time: the tire extensions on the
+    /// new road count (the values after the jump).
+    pub(super) fn wheels_after_edge(&mut self) {
+        let (y, road) = (*self.stepper.y(), self.solver_road());
+        for j in 0..4 {
+            let v = &mut self.stats.wheels.v_max[j];
+            *v = v.max(y[Z_U + j] - road[j]);
+        }
+    }
+
+    /// The wheels' statistics over [a, b] inside the solver's last step, in
+    /// its time t, from the states `x_a` and `x_b` there.
+    pub(super) fn track_wheels(
+        &self,
+        w: &mut Wheels,
+        a: f64,
+        x_a: &[f64; N],
+        b: f64,
+        x_b: &[f64; N],
+    ) {
+        let ode = &*self.stepper;
+        let road = self.step_road();
+        let (sa, sb) = (ode.normalised(a), ode.normalised(b));
+        let (t0, h) = ode.last_step();
+        for (j, road_j) in road.iter().enumerate() {
+            let i = Z_U + j;
+            let slope = road_j.slope;
+            w.v_max[j] = w.v_max[j].max(x_b[i] - road_j.at(b));
+            // a maximum of v_j inside: its rate turns from up to down
+            if x_a[i + VEL] - slope > 0.0 && x_b[i + VEL] - slope <= 0.0 {
+                let mut c = ode.dense_poly(i + VEL);
+                c[0] -= slope;
+                // the value is flat in the root: 1e-9 in s is plenty
+                let s = newton_root(|s| quartic(&c, s), sa, sb, false, 1e-9);
+                let v = ode.dense_at_s(i, s) - road_j.at(t0 + s * h);
+                w.v_max[j] = w.v_max[j].max(v);
+            }
+            if self.car.unilateral() {
+                // no lift-off or touchdown inside: the middle tells
+                let s = 0.5 * (sa + sb);
+                let v = ode.dense_at_s(i, s) - road_j.at(t0 + s * h);
+                if self.car.lift_indicator(j, v) >= 0.0 {
+                    w.airborne[j] += b - a;
+                }
+            }
+        }
+        if rides(N) {
+            self.track_deflection(w, (sa, x_a), (sb, x_b));
+        }
+    }
+
+    /// max |u_j| over [sa, sb] of the last step (normalised time): the
+    /// value at the end and at any reversal inside (a root of u-dot_j).
+    fn track_deflection(&self, w: &mut Wheels, a: (f64, &[f64; N]), b: (f64, &[f64; N])) {
+        let ode = &*self.stepper;
+        let (x_a, x_b): (&[f64; NX], &[f64; NX]) =
+            (a.1[..NX].try_into().unwrap(), b.1[..NX].try_into().unwrap());
+        // u-dot_j with the lever cosines at b held (they hardly change over
+        // a step; the root only locates the extremum, whose value is flat)
+        let kin = self.car.kinematics(x_b);
+        let wt = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
+        let rate = |x: &[f64; NX], j: usize| {
+            x[Z_S + VEL] + wt[j][0] * x[THETA + VEL] + wt[j][1] * x[PHI + VEL] - x[Z_U + j + VEL]
+        };
+        let mut polys = None;
+        for (j, wt_j) in wt.iter().enumerate() {
+            w.defl_max[j] = w.defl_max[j].max(self.car.deflection(x_b, j).abs());
+            let (r_a, r_b) = (rate(x_a, j), rate(x_b, j));
+            if (r_a > 0.0) == (r_b > 0.0) {
+                continue;
+            }
+            let (pz, pth, pph) = *polys.get_or_insert_with(|| {
+                (
+                    ode.dense_poly(Z_S + VEL),
+                    ode.dense_poly(THETA + VEL),
+                    ode.dense_poly(PHI + VEL),
+                )
+            });
+            let pu = ode.dense_poly(Z_U + j + VEL);
+            let c: [f64; 5] =
+                std::array::from_fn(|k| pz[k] + wt_j[0] * pth[k] + wt_j[1] * pph[k] - pu[k]);
+            let s = newton_root(|s| quartic(&c, s), a.0, b.0, r_b > 0.0, 1e-9);
+            let mut x = [0.0; NX];
+            for i in [Z_S, PHI, THETA, Z_U + j] {
+                x[i] = ode.dense_at_s(i, s);
+            }
+            w.defl_max[j] = w.defl_max[j].max(self.car.deflection(&x, j).abs());
+        }
+    }
+
+    /// The wheels' statistics at the end of an RK4 step of size `h` (no
+    /// dense output: the values at the steps' ends).
+    pub(super) fn track_wheels_rk4(&mut self, h: f64) {
+        let y = *self.stepper.y();
+        let road = self.solver_road();
+        let x: &[f64; NX] = y[..NX].try_into().unwrap();
+        let w = &mut self.stats.wheels;
+        for j in 0..4 {
+            let v = y[Z_U + j] - road[j];
+            w.v_max[j] = w.v_max[j].max(v);
+            if self.car.unilateral() && self.car.lift_indicator(j, v) >= 0.0 {
+                w.airborne[j] += h;
+            }
+            if rides(N) {
+                w.defl_max[j] = w.defl_max[j].max(self.car.deflection(x, j).abs());
+            }
+        }
+    }
+}
