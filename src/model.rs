@@ -349,6 +349,12 @@ impl Car {
         self.l0
     }
 
+    /// The tire stiffness of corner j.
+    #[inline]
+    pub fn k_tire(&self, j: usize) -> f64 {
+        self.k_tire[j]
+    }
+
     /// Whether the tires can leave the road (`tire_contact` = 1).
     #[inline]
     pub fn unilateral(&self) -> bool {

@@ -28,6 +28,7 @@ mod sqrt_step;
 mod stats;
 mod step;
 mod stepper;
+mod tires;
 mod wheels;
 
 use crate::solver::{newton_root, quadratic_roots, quartic};
@@ -43,6 +44,10 @@ use stats::*;
 pub use stats::{Stats, N_MAX};
 use stepper::Stepper;
 use wheels::Wheels;
+
+/// How much tighter than the experiment's tolerance the solver runs with
+/// the unilateral tire (MODEL.md §11).
+const CONTACT_TOL_DIVISOR: f64 = 10.0;
 
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,6 +141,8 @@ pub(crate) struct Run<const N: usize> {
     stats: Window,
     /// damper reversals (state events) and the steps next to them
     reversals: Reversals,
+    /// tire lift-off and touchdown (state events, with the unilateral tire)
+    tires: Indicators<4>,
     now: Now<N>,
     /// the inputs changed at the current time: land on the next point
     inputs_changed: bool,
@@ -152,6 +159,7 @@ impl<const N: usize> Run<N> {
             road: RoadEdges::new(None),
             stats: Window::starting_at(0.0),
             reversals: Reversals::default(),
+            tires: Indicators::default(),
             now: Now::default(),
             inputs_changed: false,
             started: false,
@@ -185,6 +193,7 @@ impl<const N: usize> Run<N> {
             self.open_window();
         }
         self.reversals.du = Indicators::of(&self.du_now());
+        self.tires = Indicators::of(&self.lift_now());
         Ok(())
     }
 
@@ -235,9 +244,14 @@ impl<const N: usize> Run<N> {
         all_finite(self.stepper.y())
     }
 
-    /// The solver's tolerance.
+    /// The solver's tolerance: the experiment's, tighter with the
+    /// unilateral tire, whose flights let small errors grow (MODEL.md §11).
     fn tol(&self) -> f64 {
-        self.cfg.tolerance
+        if self.car.unilateral() {
+            self.cfg.tolerance / CONTACT_TOL_DIVISOR
+        } else {
+            self.cfg.tolerance
+        }
     }
 
     pub fn counters(&self) -> Counters {
@@ -414,6 +428,7 @@ impl<const N: usize> Run<N> {
         }
         self.reversals.du = Indicators::of(&self.du_now());
         self.reversals.kink = KinkGrowth::NONE;
+        self.tires = Indicators::of(&self.lift_now());
     }
 
     fn cross_break(&mut self, brk: f64) {
@@ -433,6 +448,8 @@ impl<const N: usize> Run<N> {
                 if self.stats.open {
                     self.wheels_after_edge();
                 }
+                // the wheels on the new road: a touchdown at the edge
+                self.tires = Indicators::of(&self.lift_now());
             }
         }
         if !self.stats.open && brk >= self.cfg.stats_t_start {

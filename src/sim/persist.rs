@@ -12,6 +12,7 @@ impl<const N: usize> Run<N> {
         self.road.save(w);
         self.stats.save(w);
         self.reversals.save(w);
+        self.tires.save(w);
         self.now.save(w, &self.state_now());
         w.bool(self.inputs_changed);
         w.bool(self.started);
@@ -27,6 +28,7 @@ impl<const N: usize> Run<N> {
         sim.road = RoadEdges::load(&sim.cfg.wave, r)?;
         sim.stats = Window::load(r)?;
         sim.reversals = Reversals::load(r)?;
+        sim.tires = Indicators::load(r)?;
         sim.now = Now::load(r)?;
         sim.inputs_changed = r.bool()?;
         sim.started = r.bool()?;

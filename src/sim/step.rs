@@ -47,8 +47,23 @@ impl<const N: usize> Run<N> {
         }
         let h_proposal = self.stepper.step_proposal();
         let probe = self.cfg.damper_events;
-        // a reversal the step would cross: end the step on it instead
         let mut limit = limit;
+        // a lift-off or touchdown ahead: end the step on it
+        let tire_events = self.tire_events();
+        let mut tire_landing = false;
+        if tire_events {
+            let (aim, now) = self.predict_lift(h_proposal, limit);
+            for (skip, on) in self.tires.skip.iter_mut().zip(now) {
+                *skip |= on;
+            }
+            if let Some(t_aim) = aim {
+                if t_aim < limit - sliver(h_proposal, limit) {
+                    limit = t_aim;
+                    tire_landing = true;
+                }
+            }
+        }
+        // a reversal the step would cross: end the step on it instead
         let mut landing = false;
         if self.cfg.damper_events && !self.cfg.sqrt_substitution {
             let (aim, now) = self.predict_reversal(h_proposal, limit);
@@ -63,6 +78,7 @@ impl<const N: usize> Run<N> {
                 if t_aim < limit - sliver(h_proposal, limit) {
                     limit = t_aim;
                     landing = on_kink;
+                    tire_landing = false;
                 }
             }
         }
@@ -81,6 +97,27 @@ impl<const N: usize> Run<N> {
             h_taken = self.solver_step(limit)?.h;
             du = self.stepper.kin(&self.car).du;
             reversal = self.reversal_in(&self.stepper, &du, &[false; 4]);
+        }
+        if tire_events {
+            // a lift-off or touchdown crossed before any reversal: redo the
+            // step to end on it (the reversal, later, is met from there)
+            let g = self.lift_now();
+            let crossed = self.lift_in(&g);
+            if let Some((t_root, wheels)) = crossed {
+                if reversal.is_none_or(|(t_rev, _)| t_root < t_rev) {
+                    self.stepper.undo();
+                    self.solver_step_to(t_root)?;
+                    let fresh = if self.stepper.t() == t_root {
+                        wheels
+                    } else {
+                        [false; 4]
+                    };
+                    let du = self.stepper.kin(&self.car).du;
+                    self.reversals.du.update([false; 4], &du);
+                    self.tires.update(fresh, &self.lift_now());
+                    return Ok(());
+                }
+            }
         }
         if self.road.pending && self.stepper.t() < limit {
             self.road.h_after = h_taken;
@@ -131,6 +168,15 @@ impl<const N: usize> Run<N> {
                 du = self.stepper.kin(&self.car).du;
             }
             self.reversals.du.update(fresh, &du);
+        }
+        if tire_events {
+            // the step ended on the lift-off or touchdown it aimed at
+            let on = if tire_landing && reversal.is_none() && self.stepper.t() == limit {
+                self.on_lift()
+            } else {
+                [false; 4]
+            };
+            self.tires.update(on, &self.lift_now());
         }
         // an accepted DOPRI5 step is finite (a non-finite trial counts as
         // rejected); its statistics are taken by `advance` up to the point it commits
