@@ -218,53 +218,77 @@ fn fmu_time(reps: usize) {
         .iter()
         .map(|n| fullcar::fmi::vr(n).expect("position output"))
         .collect();
+    // the paper's model (the run of before the ride metrics), the default
+    // (with them), and the unilateral tire
+    let variants: [(&str, &[(&str, VarType, f64)]); 3] = [
+        ("ride_metrics=0", &[("ride_metrics", VarType::Boolean, 0.0)]),
+        ("default", &[]),
+        ("tire_contact=1", &[("tire_contact", VarType::Integer, 1.0)]),
+    ];
     println!(
-        "\nFMU time through the FMI layer (default run, median of {reps}):\n{:>9} {:>12} {:>12} {:>18}",
-        "tol", "ms 1x20s", "ms 20k x1ms", "ms 20k x1ms+read"
+        "\nFMU time through the FMI layer (default road, median of {reps}):\n{:>15} {:>7} {:>10} {:>12} {:>18} {:>8}",
+        "run", "tol", "ms 1x20s", "ms 20k x1ms", "ms 20k x1ms+read", "steps"
     );
     for tol in [1e-6, 1e-8] {
-        // an instance of the default run, initialized
-        let started = || {
-            let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
-            inst.setup_experiment(Some(tol), 0.0, Some(T_END))
-                .expect("setup");
-            inst.enter_initialization_mode().expect("enter init");
-            inst.exit_initialization_mode().expect("exit init");
-            inst
-        };
-        let time = |n: u64, read: bool| {
-            // one untimed run first, so that the timed ones do not pay for
-            // cold caches and branch predictors
-            let mut warm = started();
-            warm.do_step(0.0, T_END).expect("doStep");
-            black_box(&warm);
-            let mut times = Vec::with_capacity(reps);
-            for _ in 0..reps {
-                let mut inst = started();
-                let mut out = [0.0; 7];
-                let h = T_END / n as f64;
-                let t = Instant::now();
-                for k in 0..n {
-                    inst.do_step(k as f64 * h, h).expect("doStep");
-                    if read {
-                        inst.get_values(VarType::Real, &positions, &mut out)
-                            .expect("getReal");
-                        black_box(&out);
-                    }
+        for (label, params) in variants {
+            // an instance of the run, initialized
+            let started = || {
+                let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
+                for &(name, ty, v) in params {
+                    let vr = fullcar::fmi::vr(name).expect("parameter");
+                    inst.set_values(ty, &[vr], &[v]).expect("parameter");
                 }
-                times.push(t.elapsed().as_secs_f64() * 1e3);
-                black_box(&inst);
-            }
-            times.sort_by(f64::total_cmp);
-            times[reps / 2]
-        };
-        println!(
-            "{:>9.0e} {:>12.3} {:>12.3} {:>18.3}",
-            tol,
-            time(1, false),
-            time(N_FINE, false),
-            time(N_FINE, true)
-        );
+                inst.setup_experiment(Some(tol), 0.0, Some(T_END))
+                    .expect("setup");
+                inst.enter_initialization_mode().expect("enter init");
+                inst.exit_initialization_mode().expect("exit init");
+                inst
+            };
+            let time = |n: u64, read: bool| {
+                // one untimed run first, so that the timed ones do not pay for
+                // cold caches and branch predictors
+                let mut warm = started();
+                warm.do_step(0.0, T_END).expect("doStep");
+                black_box(&warm);
+                let mut times = Vec::with_capacity(reps);
+                for _ in 0..reps {
+                    let mut inst = started();
+                    let mut out = [0.0; 7];
+                    let h = T_END / n as f64;
+                    let t = Instant::now();
+                    for k in 0..n {
+                        inst.do_step(k as f64 * h, h).expect("doStep");
+                        if read {
+                            inst.get_values(VarType::Real, &positions, &mut out)
+                                .expect("getReal");
+                            black_box(&out);
+                        }
+                    }
+                    times.push(t.elapsed().as_secs_f64() * 1e3);
+                    black_box(&inst);
+                }
+                times.sort_by(f64::total_cmp);
+                times[reps / 2]
+            };
+            let steps = {
+                let mut inst = started();
+                inst.do_step(0.0, T_END).expect("doStep");
+                let vr = fullcar::fmi::vr("solver_steps").expect("output");
+                let mut out = [0.0];
+                inst.get_values(VarType::Integer, &[vr], &mut out)
+                    .expect("getInteger");
+                out[0]
+            };
+            println!(
+                "{:>15} {:>7.0e} {:>10.3} {:>12.3} {:>18.3} {:>8}",
+                label,
+                tol,
+                time(1, false),
+                time(N_FINE, false),
+                time(N_FINE, true),
+                steps
+            );
+        }
     }
 }
 
