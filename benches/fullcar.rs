@@ -220,7 +220,8 @@ fn fmu_time(reps: usize) {
         .collect();
     // the paper's model (the run of before the ride metrics), the default
     // (with them), and the unilateral tire
-    let variants: [(&str, &[(&str, VarType, f64)]); 3] = [
+    type Params = &'static [(&'static str, VarType, f64)];
+    let variants: [(&str, Params); 3] = [
         ("ride_metrics=0", &[("ride_metrics", VarType::Boolean, 0.0)]),
         ("default", &[]),
         ("tire_contact=1", &[("tire_contact", VarType::Integer, 1.0)]),

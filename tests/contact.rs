@@ -51,8 +51,8 @@ fn the_load_is_never_negative_and_the_flights_are_timed() {
         }
     }
     let s = sim.stats();
-    for j in 0..4 {
-        let sampled = flying[j] as f64 * h;
+    for (j, &n) in flying.iter().enumerate() {
+        let sampled = n as f64 * h;
         // each lift-off and touchdown puts a sample on the wrong side at most
         let slack = (changes as f64 + 2.0) * h;
         let got = s.airborne_time[j];

@@ -134,7 +134,8 @@ impl Sim {
         on_run!(&self.run, r => r.counters())
     }
 
-    /// Whether the run is finite (see [`Run::is_finite`]).
+    /// Whether the run is finite: the solver's state (the statistics and
+    /// the state now come from the dense output of its finite steps).
     pub fn is_finite(&self) -> bool {
         on_run!(&self.run, r => r.is_finite())
     }
