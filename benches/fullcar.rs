@@ -101,6 +101,12 @@ fn time_run(cfg: &Config, n: u64, reps: usize) -> (f64, Sim) {
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let reps = if quick { 3 } else { 9 };
+    if std::env::args().any(|a| a == "run-once") {
+        // one default run of 20 s in one call, for instruction counts
+        // under callgrind (the timing tables repeat every run)
+        run_once();
+        return;
+    }
     if std::env::args().any(|a| a == "fmu") {
         // the FMU-time table alone
         fmu_time(9);
@@ -291,6 +297,31 @@ fn fmu_time(reps: usize) {
             );
         }
     }
+}
+
+/// `run-once [tol=T] [name=value ...]`: one 20 s run in one call of the
+/// configuration given by table names, and its step counts.
+fn run_once() {
+    let mut cfg = Config::default();
+    for kv in std::env::args().skip_while(|a| a != "run-once").skip(1) {
+        let Some((k, v)) = kv.split_once('=') else {
+            continue;
+        };
+        let v: f64 = v.parse().expect("a number");
+        if k == "tol" {
+            cfg.tolerance = v;
+        } else {
+            fullcar::fmi::set_parameter(&mut cfg, k, v).expect("a parameter");
+        }
+    }
+    let mut sim = Sim::new(cfg);
+    sim.start(0.0).expect("start");
+    sim.advance(T_END).expect("run");
+    let c = sim.counters();
+    println!(
+        "run-once: {} accepted, {} rejected steps, {} evaluations",
+        c.accepted, c.rejected, c.nfev
+    );
 }
 
 fn rhs_cost() {

@@ -244,6 +244,8 @@ pub struct Car {
     l0: [f64; 4],
     /// the largest tire tension: L0_j with the unilateral tire, else infinite
     cap: [f64; 4],
+    /// the unilateral tire (`tire_contact` = 1)
+    unilateral: bool,
     inv_m_u: [f64; 4],
     /// pitch lever lambda_j: -a front, +b rear (MODEL.md §1)
     lambda: [f64; 4],
@@ -319,6 +321,7 @@ impl Car {
                 TireContact::Linear => [f64::INFINITY; 4],
                 TireContact::Unilateral => p.static_loads(),
             },
+            unilateral: p.tire_contact == TireContact::Unilateral,
             inv_m_u: fr(1.0 / p.m_u_front, 1.0 / p.m_u_rear),
             lambda: fr(-p.a, p.b),
             rho_half_s: RHO.map(|r| r * 0.5 * p.s),
@@ -358,7 +361,7 @@ impl Car {
     /// Whether the tires can leave the road (`tire_contact` = 1).
     #[inline]
     pub fn unilateral(&self) -> bool {
-        self.cap[0].is_finite()
+        self.unilateral
     }
 
     /// The lift-off indicator of corner j at tire extension v (MODEL.md §11):
@@ -511,6 +514,25 @@ impl Car {
     /// [`Car::forces`], without filling its record.
     #[inline]
     pub fn rhs(&self, x: &[f64], road: &[f64; 4], f_act: &[f64; 4], dx: &mut [f64]) -> Kinematics {
+        // the tire law chosen once per call, not per corner
+        if self.unilateral() {
+            self.rhs_of::<true>(x, road, f_act, dx)
+        } else {
+            self.rhs_of::<false>(x, road, f_act, dx)
+        }
+    }
+
+    /// [`Car::rhs`] with the unilateral tire (`CAP`) or the linear one
+    /// (one out-of-line body each: the solver's stages call it 7 times a
+    /// step, and inlined into them it ran slower).
+    #[inline(never)]
+    fn rhs_of<const CAP: bool>(
+        &self,
+        x: &[f64],
+        road: &[f64; 4],
+        f_act: &[f64; 4],
+        dx: &mut [f64],
+    ) -> Kinematics {
         let x: &[f64; NX] = x.try_into().expect("14 states");
         let dx: &mut [f64; NX] = dx.try_into().expect("14 derivatives");
         let (s_th, c_th) = sin_cos(x[THETA]);
@@ -526,7 +548,12 @@ impl Car {
             let (u, du) = self.corner(x, j, (s_th, c_th), (s_ph, c_ph));
             rates[j] = du;
             let p = self.spring(j, u) + self.damper(j, du) - f_act[j];
-            let f_tire = self.tire_force(j, z_u - road[j]);
+            let v = z_u - road[j];
+            let f_tire = if CAP {
+                self.tire_force(j, v)
+            } else {
+                self.k_tire[j] * v
+            };
             sum_p += p;
             sum_roll += self.rho_half_s[j] * p;
             sum_pitch += self.lambda[j] * p;

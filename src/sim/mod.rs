@@ -89,10 +89,12 @@ fn sliver(h: f64, t: f64) -> f64 {
 }
 
 /// Steps one `advance` may take before it gives up: a base, plus what the
-/// tightest sane tolerance needs per simulated second (about 4000 here),
-/// many times over, capped so that no single call blocks a master for long.
+/// tightest sane tolerance needs per simulated second (about 4000 here,
+/// 20 000 with tire contact at 1e-12), many times over, capped so that no
+/// single call blocks a master for long (a million steps with the ride
+/// metrics take about a second).
 fn max_steps(span: f64) -> u64 {
-    (50_000.0 + 100_000.0 * span.max(0.0)).min(2_000_000.0) as u64
+    (50_000.0 + 100_000.0 * span.max(0.0)).min(1_000_000.0) as u64
 }
 
 /// The current point: the last communication time, which the solver may
@@ -265,12 +267,24 @@ impl<const N: usize> Run<N> {
         // the road inputs count only when the road is external
         let road_used = self.cfg.road_mode == RoadMode::External;
         let road_same = !road_used || same(&inputs.road, &self.inputs.road);
-        if !(road_same && same(&inputs.f_act, &self.inputs.f_act)) {
+        let changed = !(road_same && same(&inputs.f_act, &self.inputs.f_act));
+        if changed {
             self.rewind();
             self.stepper.invalidate_rhs();
             self.inputs_changed = true;
+            if self.stats.open && road_used {
+                // the tire extensions before and after the road's jump
+                self.note_tire_extension();
+            }
         }
         self.inputs = inputs;
+        if changed {
+            if self.stats.open && road_used {
+                self.note_tire_extension();
+            }
+            // the wheels on the new road
+            self.tires = Indicators::of(&self.lift_now());
+        }
     }
 
     /// Road heights at the current time (after the jump, at an edge).
@@ -433,6 +447,15 @@ impl<const N: usize> Run<N> {
 
     fn cross_break(&mut self, brk: f64) {
         debug_assert_eq!(self.stepper.t(), brk, "a step never passes its limit");
+        let edge = self
+            .road
+            .edges
+            .as_ref()
+            .is_some_and(|e| e.next_edge() <= brk);
+        if edge && self.stats.open {
+            // the tire extensions on the road before the edge
+            self.note_tire_extension();
+        }
         if let Some(e) = &mut self.road.edges {
             if e.next_edge() <= brk {
                 e.cross();
@@ -446,7 +469,7 @@ impl<const N: usize> Run<N> {
                 self.reversals.kink = KinkGrowth::NONE;
                 self.road.pending = true;
                 if self.stats.open {
-                    self.wheels_after_edge();
+                    self.note_tire_extension();
                 }
                 // the wheels on the new road: a touchdown at the edge
                 self.tires = Indicators::of(&self.lift_now());

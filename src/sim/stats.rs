@@ -99,22 +99,34 @@ const _: () = {
 pub(super) fn track_max<const N: usize>(max: &mut [f64; N_MAX], ode: &Dopri5<N>) {
     let (t0, h) = ode.last_step();
     if h > 0.0 {
-        track_max_between(max, ode, t0, ode.step_start_state(), ode.t(), ode.y());
+        let mut peaks = [f64::NEG_INFINITY; 4];
+        let _ = track_max_between(
+            max,
+            &mut peaks,
+            ode,
+            t0,
+            ode.step_start_state(),
+            ode.t(),
+            ode.y(),
+        );
     }
 }
 
 /// Maxima over [a, b] inside the last step of `ode` (in its own independent
 /// variable, t or r), from the states `x_a`, `x_b` there: the value at b and
 /// any extremum inside where the velocity changes sign (found on the dense
-/// output).
+/// output). The wheels' maxima inside (signed: where the velocity turns
+/// down) go to `peaks`, for the tire extensions ([`super::wheels`]).
+/// Returns whether any position turned.
 pub(super) fn track_max_between<const N: usize>(
     max: &mut [f64; N_MAX],
+    peaks: &mut [f64; 4],
     ode: &Dopri5<N>,
     a: f64,
     x_a: &[f64; N],
     b: f64,
     x_b: &[f64; N],
-) {
+) -> bool {
     // the tracked positions are the first N_MAX states (MAX_INDEX), their
     // velocities VEL later: the values and the sign tests side by side
     let mut turns = false;
@@ -123,7 +135,7 @@ pub(super) fn track_max_between<const N: usize>(
         turns |= (x_a[k + VEL] > 0.0) != (x_b[k + VEL] > 0.0);
     }
     if !turns {
-        return;
+        return false;
     }
     let (sa, sb) = (ode.normalised(a), ode.normalised(b));
     // the extremum found for the last position that turned
@@ -147,15 +159,19 @@ pub(super) fn track_max_between<const N: usize>(
                     // far below round-off in the position
                     let c = ode.dense_poly(i + VEL);
                     let root = newton_root(|s| quartic(&c, s), sa, sb, v1 > 0.0, 1e-9);
-                    ode.dense_at_s(i, root).abs()
+                    ode.dense_at_s(i, root)
                 }
             };
-            max[k] = max[k].max(value);
+            max[k] = max[k].max(value.abs());
+            if k >= Z_U && v0 > 0.0 {
+                peaks[k - Z_U] = value;
+            }
             last = Some((i, value));
         } else {
             last = None;
         }
     }
+    true
 }
 
 impl<const N: usize> Run<N> {
@@ -182,8 +198,16 @@ impl<const N: usize> Run<N> {
         let (a, b) = (self.stats.tracked_to, self.now.t);
         if b > a && self.stepper.last_step().1 > 0.0 {
             let x_a = self.state_at(a);
-            track_max_between(&mut max, &self.stepper, a, &x_a, b, y);
-            self.track_wheels(&mut wheels, a, &x_a, b, y);
+            let mut peaks = [f64::NEG_INFINITY; 4];
+            let turned = track_max_between(&mut max, &mut peaks, &self.stepper, a, &x_a, b, y);
+            if turned || self.wheels_need_steps() {
+                self.track_wheels(&mut wheels, &peaks, a, &x_a, b, y);
+            }
+        }
+        // the extension now: the end of the stretch so far
+        let road = self.road_now();
+        for j in 0..4 {
+            wheels.v_max[j] = wheels.v_max[j].max(y[Z_U + j] - road[j]);
         }
         let rms = |q: f64| {
             if span > 0.0 {
@@ -240,10 +264,21 @@ impl<const N: usize> Run<N> {
         if b > a {
             if self.stats.open && self.stepper.last_step().1 > 0.0 {
                 let x_a = self.state_at(a);
-                track_max_between(&mut self.stats.max, &self.stepper, a, &x_a, b, x_b);
-                let mut wheels = self.stats.wheels;
-                self.track_wheels(&mut wheels, a, &x_a, b, x_b);
-                self.stats.wheels = wheels;
+                let mut peaks = [f64::NEG_INFINITY; 4];
+                let turned = track_max_between(
+                    &mut self.stats.max,
+                    &mut peaks,
+                    &self.stepper,
+                    a,
+                    &x_a,
+                    b,
+                    x_b,
+                );
+                if turned || self.wheels_need_steps() {
+                    let mut wheels = self.stats.wheels;
+                    self.track_wheels(&mut wheels, &peaks, a, &x_a, b, x_b);
+                    self.stats.wheels = wheels;
+                }
             }
             self.stats.tracked_to = b;
         }

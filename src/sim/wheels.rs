@@ -67,9 +67,20 @@ impl<const N: usize> Run<N> {
         self.stats.wheels = w;
     }
 
-    /// After a road edge at the solver's time: the tire extensions on the
-    /// new road count (the values after the jump).
-    pub(super) fn wheels_after_edge(&mut self) {
+    /// Whether the wheels' statistics need every step, not only those where
+    /// a position turned: with the ride metrics (the deflections), the
+    /// unilateral tire (the flights) or a sloped road (the extensions).
+    #[inline]
+    pub(super) fn wheels_need_steps(&self) -> bool {
+        rides(N)
+            || self.car.unilateral()
+            || (self.road.edges.is_none() && self.inputs.road.iter().any(|r| r.slope != 0.0))
+    }
+
+    /// The tire extensions at the solver's state on the road it uses now
+    /// count: at the ends of a smooth stretch (a road edge, new inputs,
+    /// before and after), where v_j can be largest without turning.
+    pub(super) fn note_tire_extension(&mut self) {
         let (y, road) = (*self.stepper.y(), self.solver_road());
         for j in 0..4 {
             let v = &mut self.stats.wheels.v_max[j];
@@ -78,10 +89,16 @@ impl<const N: usize> Run<N> {
     }
 
     /// The wheels' statistics over [a, b] inside the solver's last step, in
-    /// its time t, from the states `x_a` and `x_b` there.
+    /// its time t, from the states `x_a` and `x_b` there, and the wheels'
+    /// maxima inside that the position maxima found (`peaks`). On a level
+    /// road the extension's maxima are the wheels' (`peaks`), and its value
+    /// at b counts only where a stretch ends ([`Run::note_tire_extension`],
+    /// and the current time in `stats_with`): no work per step.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn track_wheels(
         &self,
         w: &mut Wheels,
+        peaks: &[f64; 4],
         a: f64,
         x_a: &[f64; N],
         b: f64,
@@ -91,18 +108,24 @@ impl<const N: usize> Run<N> {
         let road = self.step_road();
         let (sa, sb) = (ode.normalised(a), ode.normalised(b));
         let (t0, h) = ode.last_step();
+        let level = road.iter().all(|r| r.slope == 0.0);
         for (j, road_j) in road.iter().enumerate() {
             let i = Z_U + j;
-            let slope = road_j.slope;
-            w.v_max[j] = w.v_max[j].max(x_b[i] - road_j.at(b));
-            // a maximum of v_j inside: its rate turns from up to down
-            if x_a[i + VEL] - slope > 0.0 && x_b[i + VEL] - slope <= 0.0 {
-                let mut c = ode.dense_poly(i + VEL);
-                c[0] -= slope;
-                // the value is flat in the root: 1e-9 in s is plenty
-                let s = newton_root(|s| quartic(&c, s), sa, sb, false, 1e-9);
-                let v = ode.dense_at_s(i, s) - road_j.at(t0 + s * h);
-                w.v_max[j] = w.v_max[j].max(v);
+            if level {
+                w.v_max[j] = w.v_max[j].max(peaks[j] - road_j.value);
+            } else {
+                // the value at b, and a maximum inside where the rate of
+                // v_j turns from up to down
+                let slope = road_j.slope;
+                w.v_max[j] = w.v_max[j].max(x_b[i] - road_j.at(b));
+                if x_a[i + VEL] - slope > 0.0 && x_b[i + VEL] - slope <= 0.0 {
+                    let mut c = ode.dense_poly(i + VEL);
+                    c[0] -= slope;
+                    // the value is flat in the root: 1e-9 in s is plenty
+                    let s = newton_root(|s| quartic(&c, s), sa, sb, false, 1e-9);
+                    let v = ode.dense_at_s(i, s) - road_j.at(t0 + s * h);
+                    w.v_max[j] = w.v_max[j].max(v);
+                }
             }
             if self.car.unilateral() {
                 // no lift-off or touchdown inside: the middle tells
