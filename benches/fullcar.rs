@@ -317,10 +317,10 @@ fn run_once() {
     let mut sim = Sim::new(cfg);
     sim.start(0.0).expect("start");
     sim.advance(T_END).expect("run");
-    let c = sim.counters();
+    let (c, s) = (sim.counters(), sim.stats());
     println!(
-        "run-once: {} accepted, {} rejected steps, {} evaluations",
-        c.accepted, c.rejected, c.nfev
+        "run-once: {} accepted, {} rejected steps, {} evaluations; a_z_s_rms {:.12e}, a_z_s_wrms {:.12e}",
+        c.accepted, c.rejected, c.nfev, s.a_z_s_rms, s.a_z_s_wrms
     );
 }
 

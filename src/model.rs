@@ -388,6 +388,14 @@ impl Car {
         *du = self.kinematics(x).du;
     }
 
+    /// Suspension deflections u_j of the four corners (MODEL.md §1).
+    pub fn deflections(&self, x: &[f64; NX]) -> [f64; 4] {
+        let (s_th, s_ph) = (sin_cos(x[THETA]).0, sin_cos(x[PHI]).0);
+        std::array::from_fn(|j| {
+            x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - x[Z_U + j]
+        })
+    }
+
     /// Suspension deflection u_j of one corner (MODEL.md §1).
     #[inline]
     pub fn deflection(&self, x: &[f64; NX], j: usize) -> f64 {

@@ -204,10 +204,16 @@ impl<const N: usize> Run<N> {
                 self.track_wheels(&mut wheels, &peaks, a, &x_a, b, y);
             }
         }
-        // the extension now: the end of the stretch so far
+        // the extension and the deflection now: the end of the window so far
         let road = self.road_now();
         for j in 0..4 {
             wheels.v_max[j] = wheels.v_max[j].max(y[Z_U + j] - road[j]);
+        }
+        if rides(N) {
+            let u = self.car.deflections(y[..NX].try_into().unwrap());
+            for (m, u) in wheels.defl_max.iter_mut().zip(u) {
+                *m = m.max(u.abs());
+            }
         }
         let rms = |q: f64| {
             if span > 0.0 {

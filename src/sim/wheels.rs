@@ -62,7 +62,7 @@ impl<const N: usize> Run<N> {
         };
         if rides(N) {
             let x: &[f64; NX] = y[..NX].try_into().unwrap();
-            w.defl_max = std::array::from_fn(|j| self.car.deflection(x, j).abs());
+            w.defl_max = self.car.deflections(x).map(f64::abs);
         }
         self.stats.wheels = w;
     }
@@ -137,26 +137,42 @@ impl<const N: usize> Run<N> {
             }
         }
         if rides(N) {
-            self.track_deflection(w, (sa, x_a), (sb, x_b));
+            self.track_deflection(w, (sa, x_a), (sb, x_b), b == ode.t());
         }
     }
 
     /// max |u_j| over [sa, sb] of the last step (normalised time): the
     /// value at the end and at any reversal inside (a root of u-dot_j).
-    fn track_deflection(&self, w: &mut Wheels, a: (f64, &[f64; N]), b: (f64, &[f64; N])) {
+    ///
+    /// Its values at the ends of the window so far are noted there (the
+    /// opening, and the current time in `stats_with`); inside, |u_j| peaks
+    /// only where u-dot_j changes sign, which with damper events is mostly
+    /// where a step ends on a reversal, within 1e-5 of a step (the value
+    /// is flat there, so that end counts as the root).
+    fn track_deflection(
+        &self,
+        w: &mut Wheels,
+        a: (f64, &[f64; N]),
+        b: (f64, &[f64; N]),
+        at_end: bool,
+    ) {
         let ode = &*self.stepper;
         let (x_a, x_b): (&[f64; NX], &[f64; NX]) =
             (a.1[..NX].try_into().unwrap(), b.1[..NX].try_into().unwrap());
         // u-dot_j with the lever cosines at b held (they hardly change over
-        // a step; the root only locates the extremum, whose value is flat)
-        let kin = self.car.kinematics(x_b);
+        // a step; the root only locates the extremum, whose value is flat);
+        // at the step's end they are known
+        let kin = if at_end {
+            self.stepper.kin(&self.car)
+        } else {
+            self.car.kinematics(x_b)
+        };
         let wt = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
         let rate = |x: &[f64; NX], j: usize| {
             x[Z_S + VEL] + wt[j][0] * x[THETA + VEL] + wt[j][1] * x[PHI + VEL] - x[Z_U + j + VEL]
         };
         let mut polys = None;
         for (j, wt_j) in wt.iter().enumerate() {
-            w.defl_max[j] = w.defl_max[j].max(self.car.deflection(x_b, j).abs());
             let (r_a, r_b) = (rate(x_a, j), rate(x_b, j));
             if (r_a > 0.0) == (r_b > 0.0) {
                 continue;
