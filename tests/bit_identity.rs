@@ -63,6 +63,26 @@ const OUTPUTS: &[&str] = &[
 ];
 const COUNTERS: &[&str] = &["solver_steps", "solver_rejected", "solver_nfev"];
 
+/// The outputs of tire contact and the ride metrics (issue 13), hashed as
+/// well in the scenarios written with them (names `ride_*`, `contact_*`).
+const OUTPUTS_13: &[&str] = &[
+    "tire_load_fl",
+    "tire_load_rl",
+    "tire_load_min_fl",
+    "tire_load_min_fr",
+    "tire_load_min_rl",
+    "tire_load_min_rr",
+    "airborne_time_fl",
+    "airborne_time_fr",
+    "airborne_time_rl",
+    "airborne_time_rr",
+    "a_z_s_wrms",
+    "f_tire_dyn_rms_fl",
+    "f_tire_dyn_rms_rr",
+    "defl_max_fl",
+    "defl_max_rr",
+];
+
 /// FNV-1a over the output bits, and the last values read (for the message).
 struct Trace {
     hash: u64,
@@ -71,11 +91,14 @@ struct Trace {
     counters: Vec<i32>,
     /// every value sampled, when FULLCAR_DUMP is set
     dump: Option<Vec<u8>>,
+    /// hash OUTPUTS_13 too
+    since_13: bool,
 }
 
 impl Trace {
-    fn new() -> Trace {
+    fn new(since_13: bool) -> Trace {
         Trace {
+            since_13,
             hash: 0xcbf2_9ce4_8422_2325,
             points: 0,
             last: vec![],
@@ -93,7 +116,8 @@ impl Trace {
 
     /// Reads every hashed output and counter of `fmu` at its current point.
     fn sample(&mut self, fmu: &Fmu) {
-        let vrs: Vec<_> = OUTPUTS.iter().map(|n| common::vr(n)).collect();
+        let extra = if self.since_13 { OUTPUTS_13 } else { &[] };
+        let vrs: Vec<_> = OUTPUTS.iter().chain(extra).map(|n| common::vr(n)).collect();
         let (s, v) = fmu.get_real(&vrs);
         ok(fmu, s, "fmi2GetReal(outputs)");
         let cvrs: Vec<_> = COUNTERS.iter().map(|n| common::vr(n)).collect();
@@ -176,7 +200,8 @@ fn step(fmu: &Fmu, t: f64, h: f64) {
 
 fn run(sc: &Scenario) -> Trace {
     let fmu = instance(sc);
-    let mut tr = Trace::new();
+    let since_13 = sc.name.starts_with("ride_") || sc.name.starts_with("contact_");
+    let mut tr = Trace::new(since_13);
     tr.sample(&fmu);
     match sc.drive {
         Drive::Grid { h, n } => {
@@ -446,8 +471,58 @@ fn scenarios() -> Vec<Scenario> {
             &[],
             grid(1e-3, 3.0),
         ),
+        // written with issue 13: the ride metrics (their default) and the
+        // unilateral tire
+        sc("ride_1ms_tol1e-6", 1e-6, &[], &[], RIDE, grid(1e-3, 20.0)),
+        sc("ride_20s_tol1e-8", 1e-8, &[], &[], RIDE, grid(20.0, 20.0)),
+        sc(
+            "contact_1ms_tol1e-6",
+            1e-6,
+            &[],
+            CONTACT,
+            &[],
+            grid(1e-3, 20.0),
+        ),
+        sc(
+            "contact_20s_tol1e-8",
+            1e-8,
+            &[],
+            CONTACT,
+            RIDE,
+            grid(20.0, 20.0),
+        ),
+        sc(
+            "contact_a90_irregular",
+            1e-7,
+            &[("road_alpha", 90.0), ("stats_t_start", 1.0)],
+            CONTACT,
+            RIDE,
+            Drive::Irregular {
+                sizes: &[1e-3, 7.3e-3, 2.5e-4, 0.05],
+                t_end: 4.0,
+            },
+        ),
+        sc(
+            "contact_external_road",
+            1e-6,
+            SHORT,
+            &[("road_mode", 0), ("tire_contact", 1)],
+            RIDE,
+            Drive::Inputs { h: 1e-3, n: 3000 },
+        ),
+        sc(
+            "contact_rollback_and_serialize",
+            1e-6,
+            SHORT,
+            CONTACT,
+            RIDE,
+            Drive::Rollback { h: 1e-3, n: 3000 },
+        ),
     ]
 }
+
+const RIDE: &[(&str, bool)] = &[("ride_metrics", true)];
+const CONTACT: &[(&str, i32)] = &[("tire_contact", 1)];
 
 fn read_golden() -> BTreeMap<String, String> {
     let text = std::fs::read_to_string(GOLDEN).unwrap_or_default();
