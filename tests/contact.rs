@@ -102,3 +102,40 @@ fn the_linear_tire_never_flies() {
     assert_eq!(s.airborne_time, [0.0; 4]);
     assert!(s.tire_load_min.iter().all(|&l| l < -10_000.0), "{s:?}");
 }
+
+/// A run saved while wheels fly and loaded again goes on exactly as the
+/// run that was never interrupted: the tire indicators, the flights timed
+/// so far and the wheel statistics are part of the saved state.
+#[test]
+fn a_run_saved_in_flight_goes_on_identically() {
+    use sim_base::blob::{Reader, Writer};
+    let mut cfg = contact(1e-7);
+    cfg.stats_t_start = 1.0;
+    cfg.wave.alpha_deg = 90.0;
+    let mut a = started(cfg.clone());
+    // stop when some wheel flies
+    let mut t = 1.5;
+    loop {
+        a.advance(t).unwrap();
+        let (f, _) = a.forces();
+        let l0 = cfg.car.static_loads();
+        if (0..4).any(|j| l0[j] - f.f_tire[j] == 0.0) {
+            break;
+        }
+        t += 1e-3;
+    }
+    let mut w = Writer::default();
+    a.save(&mut w);
+    let blob = w.finish(7);
+    let mut r = Reader::open(&blob, 7).unwrap();
+    let mut b = Sim::load(cfg, &mut r).unwrap();
+    r.done().unwrap();
+    for k in 1..=500 {
+        let t_k = t + k as f64 * 2e-3;
+        a.advance(t_k).unwrap();
+        b.advance(t_k).unwrap();
+        assert_eq!(a.x(), b.x(), "t = {t_k}");
+    }
+    assert_eq!(a.stats(), b.stats());
+    assert!(a.stats().airborne_time.iter().any(|&s| s > 0.0));
+}
