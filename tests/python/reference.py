@@ -27,8 +27,12 @@ Accuracy strategy
 * ``int Z_s_ddot^2 dt`` is an extra quadrature state (switched on exactly at
   ``stats_t_start``, which is a restart point).
 
+* The ISO 2631-1 W_k weighting of SPEC 1.8 (:func:`wk_state_space`), for the
+  ride metrics: eight states scaled so that each has the size of the
+  acceleration that drives it.
+
 Public API: :func:`simulate`, :data:`DEFAULTS`, :func:`square_road_edges`,
-:func:`square_road_value`.
+:func:`square_road_value`, :func:`wk_state_space`, :func:`wk_gain`.
 """
 
 from __future__ import annotations
@@ -101,6 +105,79 @@ def _merged_params(params):
         if not p[f"c_lin_{ax}"] > abs(p[f"c_asym_{ax}"]):
             raise ValueError(f"c_lin_{ax} must exceed |c_asym_{ax}| (damper law not monotone)")
     return p
+
+
+# ---------------------------------------------------------------------------
+# ISO 2631-1 W_k weighting (SPEC 1.8)
+# ---------------------------------------------------------------------------
+
+#: SPEC 1.8: corner frequencies (Hz) and quality factors of the four sections
+WK_F = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "f5": 2.37, "f6": 3.35}
+WK_Q = {"Q1": 1.0 / math.sqrt(2.0), "Q4": 0.63, "Q5": 0.91, "Q6": 0.91}
+
+
+def wk_sections():
+    """The four sections of SPEC 1.8 as (numerator, denominator) polynomials in s
+    (highest power first), exactly as printed: high pass, low pass, transition,
+    upward step."""
+    w = {k: 2.0 * math.pi * v for k, v in WK_F.items()}
+    Q1, Q4, Q5, Q6 = WK_Q["Q1"], WK_Q["Q4"], WK_Q["Q5"], WK_Q["Q6"]
+    return [
+        ([1.0, 0.0, 0.0], [1.0, w["f1"] / Q1, w["f1"] ** 2]),
+        ([w["f2"] ** 2], [1.0, w["f2"] / Q1, w["f2"] ** 2]),
+        ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1.0, w["f4"] / Q4, w["f4"] ** 2]),
+        ([1.0, w["f5"] / Q5, w["f5"] ** 2], [1.0, w["f6"] / Q6, w["f6"] ** 2]),
+    ]
+
+
+def wk_gain(f):
+    """|W_k(j 2 pi f)| from the section polynomials of SPEC 1.8 (f in Hz)."""
+    s = 2j * np.pi * np.asarray(f, dtype=float)
+    h = np.ones_like(s)
+    for num, den in wk_sections():
+        h = h * np.polyval(num, s) / np.polyval(den, s)
+    return np.abs(h)
+
+
+def _wk_normalized_sections():
+    """Each section in the normalized variable sigma = s / omega:
+    (omega, 1/Q, n2, n1, n0) with H = (n2 sigma^2 + n1 sigma + n0) / (sigma^2 + sigma/Q + 1)."""
+    w = {k: 2.0 * math.pi * v for k, v in WK_F.items()}
+    r56 = w["f5"] / w["f6"]
+    return [
+        (w["f1"], 1.0 / WK_Q["Q1"], 1.0, 0.0, 0.0),
+        (w["f2"], 1.0 / WK_Q["Q1"], 0.0, 0.0, 1.0),
+        (w["f4"], 1.0 / WK_Q["Q4"], 0.0, w["f4"] / w["f3"], 1.0),
+        (w["f6"], 1.0 / WK_Q["Q6"], 1.0, r56 / WK_Q["Q5"], r56 * r56),
+    ]
+
+
+def wk_state_space():
+    """(A, B, C) of the eight-state realization the integrator uses, a_w = C x,
+    x' = A x + B Z_s_ddot (no feedthrough: the weighting is strictly proper).
+
+    Each section has the states p, q with p' = omega q, q' = omega (u - p - q/Q):
+    p is u low-passed with unit DC gain and q = p' / omega, so every state has
+    the size of the acceleration that drives it (a controllable canonical form
+    of the whole filter would have states of size a / omega^k, far below any
+    useful atol). The section's output is n0 p + n1 q + n2 (u - p - q/Q)."""
+    A = np.zeros((8, 8))
+    B = np.zeros(8)
+    cx = np.zeros(8)  # the current section's input as cx . x + du * u
+    du = 1.0
+    for k, (w, iq, n2, n1, n0) in enumerate(_wk_normalized_sections()):
+        i = 2 * k
+        A[i, i + 1] += w
+        A[i + 1, :] += w * cx
+        B[i + 1] += w * du
+        A[i + 1, i] -= w
+        A[i + 1, i + 1] -= w * iq
+        cx_out = n2 * cx
+        cx_out[i] += n0 - n2
+        cx_out[i + 1] += n1 - n2 * iq
+        cx, du = cx_out, n2 * du
+    assert du == 0.0
+    return A, B, cx
 
 
 # ---------------------------------------------------------------------------

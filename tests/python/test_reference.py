@@ -326,3 +326,41 @@ def test_unrolled_rhs_equals_force_laws():
         a_zs, a_ph, a_th, a_u, _, _, _ = m.forces(y.tolist(), rd, fd)
         want = np.concatenate([y[7:14], [a_zs, a_ph, a_th], a_u, [a_zs ** 2]])
         np.testing.assert_allclose(f, want, rtol=1e-12, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------
+# the W_k filter (SPEC 1.8)
+# ---------------------------------------------------------------------------
+
+#: ISO 2631-1:1997 Table 3, W_k (x 1000) at the nominal one-third-octave frequencies
+ISO_WK = {0.1: 31.2, 0.125: 48.6, 0.16: 79.0, 0.2: 121, 0.25: 182, 0.315: 263, 0.4: 352,
+          0.5: 418, 0.63: 459, 0.8: 477, 1.0: 482, 1.25: 484, 1.6: 494, 2.0: 531, 2.5: 631,
+          3.15: 804, 4.0: 967, 5.0: 1039, 6.3: 1054, 8.0: 1036, 10.0: 988, 12.5: 902,
+          16.0: 768, 20.0: 636, 25.0: 513, 31.5: 405, 40.0: 314, 50.0: 246, 63.0: 186,
+          80.0: 132}
+
+
+def _state_space_gain(A, B, C, f):
+    return np.array([abs(C @ np.linalg.solve(2j * np.pi * fi * np.eye(len(B)) - A, B)) for fi in f])
+
+
+def test_wk_gain_is_the_iso_table():
+    """SPEC 1.8's gains (0.482 at 1 Hz, 1.054 at 6.3 Hz, 0.902 at 12.5 Hz) and
+    the whole ISO table from 0.1 to 80 Hz, for the section polynomials and
+    for the eight-state realization the integrator uses: within 0.0015 and
+    within the table's rounding to three digits (0.5 %)."""
+    f = np.array(sorted(ISO_WK))
+    want = np.array([ISO_WK[x] for x in f]) / 1000.0
+    A, B, C = R.wk_state_space()
+    for name, got in (("polynomials", R.wk_gain(f)), ("state space", _state_space_gain(A, B, C, f))):
+        err = np.abs(got - want)
+        print(name, " ".join(f"{x:g}:{g:.4f}" for x, g in zip(f, got)))
+        assert np.all(err <= 0.0015), (name, f[err > 0.0015])
+        assert np.all(err <= 0.005 * want), (name, f[err > 0.005 * want])
+    for x, w in ((1.0, 0.482), (6.3, 1.054), (12.5, 0.902)):
+        assert abs(float(R.wk_gain(x)) - w) <= 0.0015
+    fa = np.logspace(-2, 3, 61)
+    np.testing.assert_allclose(_state_space_gain(A, B, C, fa), R.wk_gain(fa), rtol=1e-11)
+    # stable, strictly proper, eight states
+    assert np.all(np.linalg.eigvals(A).real < 0)
+    assert A.shape == (8, 8)
