@@ -4,7 +4,8 @@ Written from the model's specification only, never from the Rust sources
 (the model that docs/MODEL.md sections 1-6 document): the nonlinear
 seven-degree-of-freedom full car with a front stabilizer bar, the
 square-wave road of section 4 or an external road, and the permanent-regime
-statistics of section 6.
+statistics of section 6; and, from SPEC 1.7 and 1.8, the unilateral tire
+(``tire_contact = 1``) and the ride metrics (``ride_metrics=True``).
 
 Accuracy strategy
 -----------------
@@ -19,6 +20,15 @@ Accuracy strategy
     the step that straddled the reversal is thrown away and recomputed with
     the reversal as its bound (the restarted step then never evaluates the
     right-hand side beyond the kink), then the integration restarts there.
+  - with ``tire_contact = 1``, at every lift-off and touchdown
+    ``k_tire v_j = L0_j`` (SPEC 1.7), where the tire force
+    ``min(k_tire v_j, L0_j)`` has a kink: located and restarted on exactly
+    like a damper reversal. Besides a sign change at the step end, the
+    dense output is searched at its samples and at the interior extrema of
+    ``v_j`` (roots of its rate), so a flight or a touchdown that begins and
+    ends inside one step is found too. At a road edge the contact state is
+    simply re-read from the new road (a touchdown caused by an edge happens
+    at the edge).
 
 * DOP853 (scipy) at rtol 1e-12, atol 1e-13 by default.
 * Maxima of ``|x|`` over the statistics window come from the dense output of
@@ -26,13 +36,27 @@ Accuracy strategy
   inside it.
 * ``int Z_s_ddot^2 dt`` is an extra quadrature state (switched on exactly at
   ``stats_t_start``, which is a restart point).
-
-* The ISO 2631-1 W_k weighting of SPEC 1.8 (:func:`wk_state_space`), for the
-  ride metrics: eight states scaled so that each has the size of the
-  acceleration that drives it.
+* SPEC 1.7 statistics: ``tire_load_min_*`` is the min of ``L0_j - F_t,j``
+  over the window, i.e. a max of ``v_j``: step ends, the values just after
+  each edge (a step start) and the interior maxima of ``v_j`` from the dense
+  output; ``airborne_time_*`` adds up the steps (all bounded by events) in
+  which the tire carries no load.
+* SPEC 1.8 (``ride_metrics=True``): the ISO 2631-1 W_k filter is eight
+  extra states driven by ``Z_s_ddot`` from t = 0 (:func:`wk_state_space`,
+  scaled so that every state has the size of an acceleration and an atol
+  in m/s2 makes sense for them), under the car's error control (the same
+  rtol; atol ``wk_atol``, see :func:`simulate`); ``int a_w^2 dt`` and
+  ``int F_t,j^2 dt`` are quadratures switched on at ``stats_t_start``;
+  ``defl_max_*`` comes from the dense output like the position maxima (its
+  interior extrema are damper reversals, on which the integration stops
+  anyway).
+* With ``tire_contact = 0`` and ``ride_metrics=False`` (the defaults here)
+  the integration is the one of the paper model, step for step: the
+  extension does not perturb it.
 
 Public API: :func:`simulate`, :data:`DEFAULTS`, :func:`square_road_edges`,
-:func:`square_road_value`, :func:`wk_state_space`, :func:`wk_gain`.
+:func:`square_road_value`, :func:`static_wheel_loads`, :func:`wk_state_space`,
+:func:`wk_gain`.
 """
 
 from __future__ import annotations
@@ -50,6 +74,13 @@ VELOCITIES = ("dz_s", "dphi", "dtheta", "dz_u_fl", "dz_u_fr", "dz_u_rl", "dz_u_r
 STATES = POSITIONS + VELOCITIES
 STATS = ("z_s_max", "phi_max", "theta_max",
          "z_u_max_fl", "z_u_max_fr", "z_u_max_rl", "z_u_max_rr", "a_z_s_rms")
+#: SPEC 1.7 window statistics, computed in both contact modes
+CONTACT_STATS = tuple(f"tire_load_min_{c}" for c in CORNERS) \
+    + tuple(f"airborne_time_{c}" for c in CORNERS)
+#: SPEC 1.8 ride metrics (0 unless simulate(..., ride_metrics=True), as in the FMU)
+RIDE_STATS = ("a_z_s_wrms",) + tuple(f"f_tire_dyn_rms_{c}" for c in CORNERS) \
+    + tuple(f"defl_max_{c}" for c in CORNERS)
+NEW_STATS = CONTACT_STATS + RIDE_STATS
 
 #: docs/MODEL.md section 5 defaults, by FMU name (angles in degrees).
 DEFAULTS: dict[str, float] = {
@@ -81,6 +112,9 @@ DEFAULTS: dict[str, float] = {
     "road_beta": 180.0,
     "stats_t_start": 10.0,
     "road_mode": 1,
+    # SPEC 1.7: 0 linear tire (the paper's), 1 unilateral; gravity for the static loads
+    "tire_contact": 0,
+    "g": 9.81,
 }
 # initial-state parameters z_s_0 ... dz_u_rr_0 (all 0 by default)
 for _n in STATES:
@@ -104,7 +138,21 @@ def _merged_params(params):
     for ax in ("front", "rear"):
         if not p[f"c_lin_{ax}"] > abs(p[f"c_asym_{ax}"]):
             raise ValueError(f"c_lin_{ax} must exceed |c_asym_{ax}| (damper law not monotone)")
+    if p["tire_contact"] not in (0, 1):
+        raise ValueError("tire_contact must be 0 (linear tire) or 1 (unilateral)")
+    if not (math.isfinite(float(p["g"])) and float(p["g"]) > 0):
+        raise ValueError("g must be finite and > 0")
     return p
+
+
+def static_wheel_loads(params=None):
+    """L0_j (fl, fr, rl, rr) of SPEC 1.7: the static vertical load of each tire,
+    gravity on the axle's share of the body plus the wheel."""
+    p = _merged_params(params)
+    g, m_s, a, b = float(p["g"]), float(p["m_s"]), float(p["a"]), float(p["b"])
+    front = g * (m_s * b / (2.0 * (a + b)) + float(p["m_u_front"]))
+    rear = g * (m_s * a / (2.0 * (a + b)) + float(p["m_u_rear"]))
+    return (front, front, rear, rear)
 
 
 # ---------------------------------------------------------------------------
@@ -360,6 +408,13 @@ class _Model:
         self.c_nl = tuple(float(p[f"c_nl_{x}"]) for x in ax)
         self.c_asym = tuple(float(p[f"c_asym_{x}"]) for x in ax)
         self.k_tire = tuple(float(p[f"k_tire_{x}"]) for x in ax)
+        self.contact = int(p["tire_contact"])
+        self.L0 = static_wheel_loads(p)
+
+    def tire_gap(self, y, road):
+        """k_tire v_j - L0_j (N): > 0 where the unilateral tire of SPEC 1.7
+        carries no load; its zeros are the lift-offs and touchdowns."""
+        return [self.k_tire[j] * (float(y[3 + j]) - road[j]) - self.L0[j] for j in range(4)]
 
     def corner_velocity(self, y):
         """u_dot_j for the four corners (suspension extension rate)."""
@@ -373,7 +428,8 @@ class _Model:
         return out
 
     def forces(self, y, road, f_act):
-        """Everything docs/MODEL.md sections 1-3 define, at one state (a list of floats)."""
+        """Everything docs/MODEL.md sections 1-3 define, at one state (a list of floats);
+        the tire force is min(k_tire v_j, L0_j) with tire_contact = 1 (SPEC 1.7)."""
         zs, ph, th = y[0], y[1], y[2]
         sth, cth = math.sin(th), math.cos(th)
         sph, cph = math.sin(ph), math.cos(ph)
@@ -391,6 +447,8 @@ class _Model:
             Fs = self.k_lin[j] * u + self.k_nl[j] * u * u * u
             Fc = self.c_lin[j] * ud - self.c_asym[j] * aud + self.c_nl[j] * math.copysign(math.sqrt(aud), ud)
             Ft[j] = self.k_tire[j] * (y[3 + j] - road[j])
+            if self.contact and Ft[j] > self.L0[j]:  # SPEC 1.7: the tire cannot pull
+                Ft[j] = self.L0[j]
             P[j] = Fs + Fc - f_act[j]
             u_l[j] = u
         M = -self.k_bar * (ph - (y[3] - y[4]) / self.s)
@@ -458,6 +516,90 @@ class _Model:
                             a_zs * a_zs if quad_on else 0.0))
         return rhs
 
+    def make_rhs_ext(self, t0, road0, droad, fa0, dfa, quad_on, ride):
+        """Right-hand side with the extensions of SPEC 1.7 and 1.8, for one
+        segment: the same car as :meth:`make_rhs` (kept apart, so that the
+        paper model's integration is not touched), the tire force
+        min(k_tire v_j, L0_j) with tire_contact = 1 and, with ``ride``, the
+        W_k filter of :func:`wk_state_space` (states 15-22, driven by Z_s_ddot),
+        and the quadratures of a_w^2 (23) and F_t,j^2 (24-27), on in the window.
+        test_reference checks it against :meth:`forces` and wk_state_space."""
+        sqrt, copysign, sin, cos = math.sqrt, math.copysign, math.sin, math.cos
+        m_s, I_phi, I_theta, hs, s, k_bar = self.m_s, self.I_phi, self.I_theta, self.hs, self.s, self.k_bar
+        lf, _, lr, _ = self.lam
+        mu1, mu2, mu3, mu4 = self.m_u
+        kl1, kl2, kl3, kl4 = self.k_lin
+        kn1, kn2, kn3, kn4 = self.k_nl
+        cl1, cl2, cl3, cl4 = self.c_lin
+        cn1, cn2, cn3, cn4 = self.c_nl
+        ca1, ca2, ca3, ca4 = self.c_asym
+        kt1, kt2, kt3, kt4 = self.k_tire
+        L1, L2, L3, L4 = self.L0
+        contact = bool(self.contact)
+        r1, r2, r3, r4 = road0
+        dr1, dr2, dr3, dr4 = droad
+        f1, f2, f3, f4 = fa0
+        df1, df2, df3, df4 = dfa
+        (w1, iq1, _, _, _), (w2, iq2, _, _, _), (w3, iq3, _, n13, _), (w4, iq4, _, n14, n04) = \
+            _wk_normalized_sections()
+        asarray = np.array
+        on = 1.0 if quad_on else 0.0
+
+        def rhs(t, y):
+            yl = y.tolist()
+            zs, ph, th, zu1, zu2, zu3, zu4, vs, vph, vth, vu1, vu2, vu3, vu4 = yl[:14]
+            dt = t - t0
+            sth, cth, sph, cph = sin(th), cos(th), sin(ph), cos(ph)
+            zf = zs + lf * sth
+            zr = zs + lr * sth
+            rs = hs * sph
+            vf = vs + lf * cth * vth
+            vr = vs + lr * cth * vth
+            rv = hs * cph * vph
+            u1 = zf + rs - zu1
+            u2 = zf - rs - zu2
+            u3 = zr + rs - zu3
+            u4 = zr - rs - zu4
+            w_1 = vf + rv - vu1
+            w_2 = vf - rv - vu2
+            w_3 = vr + rv - vu3
+            w_4 = vr - rv - vu4
+            a1, a2, a3, a4 = abs(w_1), abs(w_2), abs(w_3), abs(w_4)
+            P1 = kl1 * u1 + kn1 * u1 * u1 * u1 + cl1 * w_1 - ca1 * a1 + cn1 * copysign(sqrt(a1), w_1) - (f1 + df1 * dt)
+            P2 = kl2 * u2 + kn2 * u2 * u2 * u2 + cl2 * w_2 - ca2 * a2 + cn2 * copysign(sqrt(a2), w_2) - (f2 + df2 * dt)
+            P3 = kl3 * u3 + kn3 * u3 * u3 * u3 + cl3 * w_3 - ca3 * a3 + cn3 * copysign(sqrt(a3), w_3) - (f3 + df3 * dt)
+            P4 = kl4 * u4 + kn4 * u4 * u4 * u4 + cl4 * w_4 - ca4 * a4 + cn4 * copysign(sqrt(a4), w_4) - (f4 + df4 * dt)
+            F1 = kt1 * (zu1 - (r1 + dr1 * dt))
+            F2 = kt2 * (zu2 - (r2 + dr2 * dt))
+            F3 = kt3 * (zu3 - (r3 + dr3 * dt))
+            F4 = kt4 * (zu4 - (r4 + dr4 * dt))
+            if contact:
+                F1 = L1 if F1 > L1 else F1
+                F2 = L2 if F2 > L2 else F2
+                F3 = L3 if F3 > L3 else F3
+                F4 = L4 if F4 > L4 else F4
+            M = -k_bar * (ph - (zu1 - zu2) / s)
+            a_zs = -(P1 + P2 + P3 + P4) / m_s
+            a_ph = (-hs * cph * (P1 - P2 + P3 - P4) + M) / I_phi
+            a_th = -cth * (lf * P1 + lf * P2 + lr * P3 + lr * P4) / I_theta
+            Ms = M / s
+            out = [vs, vph, vth, vu1, vu2, vu3, vu4, a_zs, a_ph, a_th,
+                   (P1 - F1 - Ms) / mu1, (P2 - F2 + Ms) / mu2, (P3 - F3) / mu3, (P4 - F4) / mu4,
+                   a_zs * a_zs * on]
+            if ride:
+                x1, x2, x3, x4, x5, x6, x7, x8 = yl[15:23]
+                e1 = a_zs - x1 - iq1 * x2        # high pass output
+                e3 = x5 + n13 * x6               # transition output (its input is x3)
+                e4 = e3 - x7 - iq4 * x8
+                aw = n04 * x7 + n14 * x8 + e4    # upward step output: a_w
+                out += [w1 * x2, w1 * e1,
+                        w2 * x4, w2 * (e1 - x3 - iq2 * x4),
+                        w3 * x6, w3 * (x3 - x5 - iq3 * x6),
+                        w4 * x8, w4 * e4,
+                        aw * aw * on, F1 * F1 * on, F2 * F2 * on, F3 * F3 * on, F4 * F4 * on]
+            return asarray(out)
+        return rhs
+
 
 # ---------------------------------------------------------------------------
 # statistics helpers
@@ -466,10 +608,14 @@ class _Model:
 _NSAMP = 6
 
 
-def _interval_max(sol, ta, tb):
-    """max |x| over [ta, tb] for the 7 positions, from one step's dense output."""
-    ts = np.linspace(ta, tb, _NSAMP) if tb > ta else np.array([ta])
-    Y = sol(ts)
+def _interval_max(sol, ta, tb, pre=None):
+    """max |x| over [ta, tb] for the 7 positions, from one step's dense output
+    (``pre``: :func:`_step_points` of the same interval, whose samples it shares)."""
+    if pre is None:
+        ts = np.linspace(ta, tb, _NSAMP) if tb > ta else np.array([ta])
+        Y = sol(ts)
+    else:
+        ts, Y = pre[0], pre[1]
     m = np.max(np.abs(Y[0:7]), axis=1)
     if tb > ta:
         V = Y[7:14]
@@ -479,6 +625,166 @@ def _interval_max(sol, ta, tb):
                 tr = brentq(lambda t: sol(t)[7 + i], ts[k], ts[k + 1], xtol=1e-15, rtol=1e-15)
                 m[i] = max(m[i], abs(sol(tr)[i]))
     return m
+
+
+class _SegmentRoad:
+    """The road of one segment, z_road,j(t) = r_j + dr_j (t - t0)."""
+
+    def __init__(self, t0, r, dr):
+        self.t0 = float(t0)
+        self.r = np.asarray(r, dtype=float)
+        self.dr = np.asarray(dr, dtype=float)
+
+    def at(self, t):
+        return self.r[:, None] + self.dr[:, None] * (np.asarray(t, dtype=float) - self.t0)
+
+    def scalar(self, t, j):
+        return self.r[j] + self.dr[j] * (t - self.t0)
+
+
+def _v_points(sol, ts, Y, road, minima):
+    """Per corner (times, v_j) at the samples ``ts`` of one step's dense output
+    and at every interior maximum (and with ``minima`` minimum) of
+    v_j = Z_u,j - z_road,j (a root of its rate between two samples), sorted in
+    time: where v_j, hence the tire force, is largest or smallest in the step."""
+    V = Y[3:7] - road.at(ts)
+    if len(ts) < 2:
+        return [(ts, V[j]) for j in range(4)]
+    Vd = Y[10:14] - road.dr[:, None]
+    a, b = Vd[:, :-1], Vd[:, 1:]
+    turns = (a * b < 0.0) if minima else ((a > 0.0) & (b < 0.0))
+    out = [(ts, V[j]) for j in range(4)]
+    for j, k in zip(*np.nonzero(turns)):
+        dr = road.dr[j]
+        tr = brentq(lambda t: sol(t)[10 + j] - dr, ts[k], ts[k + 1], xtol=1e-15, rtol=1e-15)
+        tt, vv = out[j]
+        i = int(np.searchsorted(tt, tr))
+        out[j] = (np.insert(tt, i, tr), np.insert(vv, i, sol(tr)[3 + j] - road.scalar(tr, j)))
+    return out
+
+
+def _step_points(sol, ta, tb, road, minima=False):
+    """(samples, states there, :func:`_v_points`) of [ta, tb] of one step. The
+    minima of v_j matter only to find a touchdown inside a flight."""
+    ts = np.linspace(ta, tb, _NSAMP) if tb > ta else np.array([ta])
+    Y = sol(ts)
+    return ts, Y, _v_points(sol, ts, Y, road, minima)
+
+
+def _tire_crossings(model, sol, pts, ref, road):
+    """First lift-off or touchdown of each corner inside one step (SPEC 1.7).
+
+    ``ref[j]`` is the contact state the step began with (True = airborne,
+    k_tire v_j > L0_j; None = undecided). The gap k v_j - L0_j is checked at
+    every point of :func:`_v_points` after the step start: a sign change at the
+    step end, and also a short flight (or contact) that begins and ends inside
+    the step, which shows at the extremum of v_j between. Returns
+    ([(t_root, 4 + j)], [j whose reference disagrees already at the start]):
+    the second list is a state that a restart misjudged by a rounding error
+    (the right-hand side is min(k v, L0) itself, so nothing was integrated
+    wrongly); it is re-read without an event."""
+    roots, reread = [], []
+    for j in range(4):
+        if ref[j] is None:
+            continue
+        tt, vv = pts[j]
+        k, L = model.k_tire[j], model.L0[j]
+        g = k * vv - L
+        thr = 1e-14 * k
+        last = None  # the latest point on the reference side
+        for i in range(len(tt)):
+            if g[i] != 0.0 and (g[i] > 0) == ref[j]:
+                last = i
+            elif i > 0 and abs(g[i]) >= thr:  # clearly on the other side
+                if last is None:
+                    reread.append(j)
+                else:
+                    G = lambda t, j=j, k=k, L=L: k * (sol(t)[3 + j] - road.scalar(t, j)) - L
+                    roots.append((brentq(G, tt[last], tt[i], xtol=1e-16, rtol=1e-15, maxiter=200), 4 + j))
+                break
+    return roots, reread
+
+
+class _Window:
+    """Running window statistics of SPEC 1.7 and 1.8 that come from the dense
+    output: max v_j (hence the min tire load), the time airborne, max |u_j|.
+
+    A step is either wholly inside the window or wholly before it
+    (stats_t_start is a restart point); its contact state does not change
+    inside it (every lift-off and touchdown is a step bound)."""
+
+    def __init__(self, model, ride):
+        self.model = model
+        self.ride = ride
+        self.vmax = None   # (4,) max of v_j over the window so far
+        self.umax = None   # (4,) max |u_j| (ride metrics only)
+        self.air = np.zeros(4)
+
+    def interval(self, sol, ta, tb, road, pre=None):
+        """(vmax, umax, airborne duration) of [ta, tb] of one step; ``pre`` is
+        :func:`_step_points` of the same interval when the caller has it."""
+        ts, Y, pts = _step_points(sol, ta, tb, road) if pre is None else pre
+        vmax = np.array([np.max(vv) for _, vv in pts])
+        air = np.zeros(4)
+        if self.model.contact and tb > ta:
+            for j, (_, vv) in enumerate(pts):
+                g = self.model.k_tire[j] * vv - self.model.L0[j]
+                if g[np.argmax(np.abs(g))] > 0.0:
+                    air[j] = tb - ta
+        umax = None
+        if self.ride:
+            m = self.model
+            sth, cth, sph, cph = np.sin(Y[2]), np.cos(Y[2]), np.sin(Y[1]), np.cos(Y[1])
+            umax = np.zeros(4)
+            for j in range(4):
+                u = Y[0] + m.lam[j] * sth + _RHO[j] * m.hs * sph - Y[3 + j]
+                umax[j] = np.max(np.abs(u))
+                if tb > ta:
+                    ud = Y[7] + m.lam[j] * cth * Y[9] + _RHO[j] * m.hs * cph * Y[8] - Y[10 + j]
+                    for k in np.nonzero(ud[:-1] * ud[1:] < 0.0)[0]:
+                        tr = brentq(lambda t: m.corner_velocity(sol(t))[j], ts[k], ts[k + 1],
+                                    xtol=1e-15, rtol=1e-15)
+                        yr = sol(tr)
+                        ur = yr[0] + m.lam[j] * math.sin(yr[2]) + _RHO[j] * m.hs * math.sin(yr[1]) - yr[3 + j]
+                        umax[j] = max(umax[j], abs(ur))
+        return vmax, umax, air
+
+    def add(self, sol, ta, tb, road, pre=None):
+        vmax, umax, air = self.interval(sol, ta, tb, road, pre)
+        self.vmax = vmax if self.vmax is None else np.maximum(self.vmax, vmax)
+        if self.ride:
+            self.umax = umax if self.umax is None else np.maximum(self.umax, umax)
+        self.air += air
+
+    def add_point(self, y, road_vals):
+        """The window opens at the last instant of the run (no step inside it)."""
+        m = self.model
+        v = np.array([y[3 + j] - road_vals[j] for j in range(4)])
+        self.vmax = v if self.vmax is None else np.maximum(self.vmax, v)
+        if self.ride:
+            u = np.array([abs(y[0] + m.lam[j] * math.sin(y[2]) + _RHO[j] * m.hs * math.sin(y[1]) - y[3 + j])
+                          for j in range(4)])
+            self.umax = u if self.umax is None else np.maximum(self.umax, u)
+
+    def so_far(self, sol, ta, tq, road):
+        """(vmax, umax, air) over the window up to tq inside the step [ta, ...]."""
+        vmax, umax, air = self.interval(sol, ta, tq, road)
+        if self.vmax is not None:
+            vmax = np.maximum(self.vmax, vmax)
+            if self.ride:
+                umax = np.maximum(self.umax, umax)
+        return vmax, umax, self.air + air
+
+    def tire_load_min(self, vmax):
+        """min over the window of L0_j - F_t,j: F_t grows with v_j (SPEC 1.7)."""
+        m = self.model
+        out = np.empty(4)
+        for j in range(4):
+            ft = m.k_tire[j] * vmax[j]
+            if m.contact and ft > m.L0[j]:
+                ft = m.L0[j]
+            out[j] = m.L0[j] - ft
+        return out
 
 
 # ---------------------------------------------------------------------------
@@ -502,11 +808,12 @@ def _initial_state(p, y0):
 
 def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=None, road=None,
              f_act=None, rtol: float = 1e-12, atol: float = 1e-13, redo_events: bool = True,
-             max_step: float = np.inf) -> dict:
-    """High-accuracy solution of the model of docs/MODEL.md sections 1-6.
+             max_step: float = np.inf, ride_metrics: bool = False, wk_atol: float = 1e-10) -> dict:
+    """High-accuracy solution of the model of docs/MODEL.md sections 1-6 and SPEC 1.7-1.8.
 
     params   FMU parameter names -> values (docs/MODEL.md section 5 defaults otherwise);
-             ``road_mode`` 1 = square wave, 0 = external road ``road``.
+             ``road_mode`` 1 = square wave, 0 = external road ``road``;
+             ``tire_contact`` 0 linear tire, 1 unilateral (SPEC 1.7), ``g``.
     t_out    output times (default: 0, 1 ms, ..., t_end).
     y0       initial state: dict by FMU name (``z_s`` or ``z_s_0``) or 14 values;
              default from the ``*_0`` parameters (0).
@@ -514,17 +821,33 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
              {"time": (n,), "values": (n,4)[, "derivatives": (n,4)]}: values held
              (or extrapolated linearly) from time[i] to time[i+1]; zero road if None.
     f_act    actuator forces, same format as ``road`` or a constant 4-vector.
+    ride_metrics  integrate the W_k filter and the ride-metric quadratures of
+             SPEC 1.8. The FMU's Boolean parameter of that name defaults to true;
+             here it is off unless asked for, so that the runs of the paper
+             model keep their cost and their results to the last bit (the
+             extra states take part in the error control and change the steps).
+             Off, the three ride metrics read 0, as in the FMU.
+    wk_atol  atol of the eight W_k states (m/s2; rtol is the car's). With the
+             car's 1e-13 the 100 Hz low pass resolves its own transient after
+             every damper kink to that level and the run costs 1.7 times as
+             many steps; at 1e-10 a_z_s_wrms moves by < 1e-11 relative
+             (test_reference checks its convergence) and the car not at all.
 
     Returns a dict: ``time``; every state by FMU name; ``road_*``, ``defl_*``,
-    ``f_tire_*``, ``m_bar``, ``a_z_s``, ``a_phi``, ``a_theta`` (values after a
-    jump); the statistics of docs/MODEL.md section 6 at t_end as floats under their FMU
-    names and as histories at t_out in ``stats_history``; ``info``.
+    ``f_tire_*``, ``tire_load_*``, ``m_bar``, ``a_z_s``, ``a_phi``, ``a_theta``
+    (values after a jump), ``a_z_s_w`` (the W_k weighted Z_s_ddot, with
+    ride_metrics); the statistics of docs/MODEL.md section 6 and of SPEC 1.7-1.8
+    at t_end as floats under their FMU names and as histories at t_out in
+    ``stats_history``; ``info``.
     """
     wall0 = _time.perf_counter()
     p = _merged_params(params)
     if road is not None:
         p["road_mode"] = 0
     model = _Model(p)
+    contact = bool(model.contact)
+    ride = bool(ride_metrics)
+    plain = not contact and not ride  # the paper model's integration, untouched
     t_end = float(t_end)
     if t_out is None:
         n = int(round(t_end / 1e-3))
@@ -543,16 +866,26 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
     breaks = [ts_start] if 0.0 < ts_start < t_end else []
     segs = _combine(road_segs, fa_segs, breaks)
 
-    y = np.concatenate([_initial_state(p, y0), [0.0]])
+    # states: 14 of the car, int a_z_s^2; with ride metrics the W_k filter (8),
+    # int a_w^2 and int F_t,j^2 (4)
+    n_state = 28 if ride else 15
+    y = np.concatenate([_initial_state(p, y0), np.zeros(n_state - 14)])
+    atol_y = atol
+    if ride:
+        atol_y = np.full(n_state, float(atol))
+        atol_y[15:23] = float(wk_atol)
     nout = len(t_out)
-    Yout = np.full((15, nout), np.nan)
+    Yout = np.full((n_state, nout), np.nan)
     road_out = np.zeros((4, nout))  # filled after the integration (right-continuous)
     fa_out = np.zeros((4, nout))
     stats_hist = np.zeros((8, nout))
+    new_hist = {n: np.zeros(nout) for n in NEW_STATS}
     run_max = None  # running max over the window (7,)
+    window = _Window(model, ride)
     iout = 0
-    n_steps = n_events = n_redo = 0
+    n_steps = n_events = n_redo = n_contact = 0
     first_hint: dict = {}
+    seg_road = None  # the current segment's road
 
     def emit_outputs(sol, t_lo, t_hi, last_step_of_seg):
         """Fill outputs with t_lo <= t_out <= t_hi (t_out < t_hi unless last)."""
@@ -569,24 +902,61 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
                 stats_hist[0:7, iout] = m if run_max is None else np.maximum(run_max, m)
                 T = t_q - ts_start
                 stats_hist[7, iout] = math.sqrt(max(Yout[14, iout], 0.0) / T) if T > 0 else 0.0
+                vmax, umax, air = window.so_far(sol, lo, t_q, seg_road)
+                lmin = window.tire_load_min(vmax)
+                for j, c in enumerate(CORNERS):
+                    new_hist["tire_load_min_" + c][iout] = lmin[j]
+                    new_hist["airborne_time_" + c][iout] = air[j]
+                if ride:
+                    new_hist["a_z_s_wrms"][iout] = math.sqrt(max(Yout[23, iout], 0.0) / T) if T > 0 else 0.0
+                    for j, c in enumerate(CORNERS):
+                        new_hist["f_tire_dyn_rms_" + c][iout] = \
+                            math.sqrt(max(Yout[24 + j, iout], 0.0) / T) if T > 0 else 0.0
+                        new_hist["defl_max_" + c][iout] = umax[j]
             iout += 1
+
+    def accept_window(sol, ta, tb, pre=None):
+        """An accepted step [ta, tb] (never straddling stats_t_start)."""
+        nonlocal run_max
+        if tb >= ts_start and ta >= ts_start:
+            if pre is None:
+                pre = _step_points(sol, ta, tb, seg_road)
+            m = _interval_max(sol, ta, tb, pre)
+            run_max = m if run_max is None else np.maximum(run_max, m)
+            window.add(sol, ta, tb, seg_road, pre)
+
+    def event_signs(t, y):
+        """Reference signs of the kinks: u_dot_j (dampers), and with contact
+        k v_j - L0_j (True = airborne); None while ~0."""
+        ud = model.corner_velocity(y)
+        sgn = [None if abs(v) < 1e-14 else (v > 0) for v in ud]
+        tsg = None
+        if contact:
+            gap = model.tire_gap(y, [seg_road.scalar(t, j) for j in range(4)])
+            tsg = [None if abs(gp) < 1e-14 * model.k_tire[j] else (gp > 0) for j, gp in enumerate(gap)]
+        return sgn, tsg
 
     for seg in segs:
         t0, t1, r0, dr, f0, df = seg
         quad_on = t0 >= ts_start
-        rhs = model.make_rhs(t0, r0, dr, f0, df, quad_on)
+        seg_road = _SegmentRoad(t0, r0, dr)
+        if plain:
+            rhs = model.make_rhs(t0, r0, dr, f0, df, quad_on)
+        else:
+            rhs = model.make_rhs_ext(t0, r0, dr, f0, df, quad_on, ride)
         t = t0
-        # reference sign of u_dot per corner (None while |u_dot| is ~0)
-        ud0 = model.corner_velocity(y)
-        sgn = [None if abs(v) < 1e-14 else (v > 0) for v in ud0]
-        kind = "edge"  # what the integration restarts at: a segment start or a reversal
+        # reference sign of u_dot per corner (None while |u_dot| is ~0), and of
+        # the tire gap: re-read at every segment start (a touchdown caused by a
+        # road edge happens at the edge)
+        sgn, tsg = event_signs(t, y)
+        kind = "edge"  # what the integration restarts at: a segment start, a reversal, a contact change
         while t < t1:
             # scipy's step-size controller assumes smooth solutions and shrinks a
             # too-large first step slowly at a sqrt singularity: start from the
             # first step that was accepted after the previous restart of this kind
             h0 = first_hint.get(kind)
             h0 = None if h0 is None else min(2.0 * h0, t1 - t)
-            solver = DOP853(rhs, t, y, t1, rtol=rtol, atol=atol, max_step=max_step, first_step=h0)
+            solver = DOP853(rhs, t, y, t1, rtol=rtol, atol=atol_y, max_step=max_step, first_step=h0)
             restart = False
             first = True
             while solver.status == "running":
@@ -604,63 +974,85 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
                 for j in range(4):
                     if sgn[j] is None and abs(ud[j]) >= 1e-14:
                         sgn[j] = ud[j] > 0
+                sol = None
+                roots = []
                 if crossed:
                     sol = solver.dense_output()
-                    roots = []
                     for j in crossed:
                         g = lambda tt, j=j: model.corner_velocity(sol(tt))[j]
                         ga, gb = g(t_old), g(solver.t)
                         if ga == 0.0 or gb == 0.0 or (ga > 0) == (gb > 0):
                             continue
                         roots.append((brentq(g, t_old, solver.t, xtol=1e-16, rtol=1e-15, maxiter=200), j))
-                    if roots:
-                        t_ev = min(r[0] for r in roots)
-                        flip = [j for (tr, j) in roots if tr - t_ev <= 1e-13]
-                        n_events += 1
-                        if redo_events and t_ev > t_old:
-                            # recompute the straddling step with the reversal as bound
-                            n_redo += 1
-                            sub = DOP853(rhs, t_old, y_old, t_ev, rtol=rtol, atol=atol,
-                                         first_step=min(t_ev - t_old, solver.t - t_old))
-                            while sub.status == "running":
-                                ta = sub.t
-                                sub.step()
-                                if sub.status == "failed":
-                                    raise RuntimeError(f"reference redo failed at t={ta}")
-                                n_steps += 1
-                                sol_s = sub.dense_output()
-                                emit_outputs(sol_s, ta, sub.t, False)
-                                if sub.t >= ts_start and ta >= ts_start:
-                                    m = _interval_max(sol_s, ta, sub.t)
-                                    run_max = m if run_max is None else np.maximum(run_max, m)
-                            y = sub.y.copy()
-                        else:
-                            emit_outputs(sol, t_old, t_ev, False)
-                            if t_ev >= ts_start and t_old >= ts_start:
-                                m = _interval_max(sol, t_old, t_ev)
-                                run_max = m if run_max is None else np.maximum(run_max, m)
-                            y = sol(t_ev)
-                        t = t_ev
-                        for j in flip:
-                            sgn[j] = not sgn[j]
-                        # any other corner whose reference is off after the redo: re-read
-                        ud_ev = model.corner_velocity(y)
+                pre = None
+                if contact:
+                    if sol is None:
+                        sol = solver.dense_output()
+                    pre = _step_points(sol, t_old, solver.t, seg_road, minima=True)
+                    t_roots, reread = _tire_crossings(model, sol, pre[2], tsg, seg_road)
+                    roots += t_roots
+                    for j in reread:
+                        tsg[j] = not tsg[j]
+                if roots:
+                    t_ev = min(r[0] for r in roots)
+                    flip = [j for (tr, j) in roots if tr - t_ev <= 1e-13]
+                    n_events += 1
+                    if any(j >= 4 for j in flip):
+                        n_contact += 1
+                    if redo_events and t_ev > t_old:
+                        # recompute the straddling step with the event as bound
+                        n_redo += 1
+                        sub = DOP853(rhs, t_old, y_old, t_ev, rtol=rtol, atol=atol_y,
+                                     first_step=min(t_ev - t_old, solver.t - t_old))
+                        while sub.status == "running":
+                            ta = sub.t
+                            sub.step()
+                            if sub.status == "failed":
+                                raise RuntimeError(f"reference redo failed at t={ta}")
+                            n_steps += 1
+                            sol_s = sub.dense_output()
+                            emit_outputs(sol_s, ta, sub.t, False)
+                            accept_window(sol_s, ta, sub.t)
+                        y = sub.y.copy()
+                    else:
+                        emit_outputs(sol, t_old, t_ev, False)
+                        accept_window(sol, t_old, t_ev)
+                        y = sol(t_ev)
+                    t = t_ev
+                    flip_d = [j for j in flip if j < 4]
+                    flip_t = [j - 4 for j in flip if j >= 4]
+                    for j in flip_d:
+                        sgn[j] = not sgn[j]
+                    # any other corner whose reference is off after the redo: re-read
+                    ud_ev = model.corner_velocity(y)
+                    for j in range(4):
+                        if j not in flip_d:
+                            sgn[j] = None if abs(ud_ev[j]) < 1e-14 else (ud_ev[j] > 0)
+                    if contact:
+                        for j in flip_t:
+                            tsg[j] = not tsg[j]
+                        _, tsg_ev = event_signs(t, y)
                         for j in range(4):
-                            if j not in flip:
-                                sgn[j] = None if abs(ud_ev[j]) < 1e-14 else (ud_ev[j] > 0)
-                        restart = True
-                        kind = "reversal"
-                        break
-                    # no bracketing root (tangency): accept the step, update the signs
-                    for j in crossed:
-                        sgn[j] = ud[j] > 0
+                            if j not in flip_t:
+                                tsg[j] = tsg_ev[j]
+                    restart = True
+                    kind = "reversal" if flip_d else "contact"
+                    break
+                # no bracketing root (tangency): accept the step, update the signs
+                for j in crossed:
+                    sgn[j] = ud[j] > 0
+                if contact:
+                    _, tsg_end = event_signs(solver.t, y_new)
+                    for j in range(4):
+                        if tsg[j] is None:
+                            tsg[j] = tsg_end[j]
                 # accepted step [t_old, solver.t]
                 last = solver.status == "finished"
-                sol = solver.dense_output()
+                if sol is None:
+                    sol = solver.dense_output()
                 emit_outputs(sol, t_old, solver.t, last and t1 >= t_end)
                 if solver.t >= ts_start and t_old >= ts_start:
-                    m = _interval_max(sol, t_old, solver.t)
-                    run_max = m if run_max is None else np.maximum(run_max, m)
+                    accept_window(sol, t_old, solver.t, pre)
                 elif solver.t >= ts_start:  # step that ends exactly on stats_t_start
                     m = np.abs(solver.y[0:7])
                     run_max = m if run_max is None else np.maximum(run_max, m)
@@ -696,6 +1088,7 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
         res["road_" + c] = road_out[j].copy()
         res["defl_" + c] = np.empty(nout)
         res["f_tire_" + c] = np.empty(nout)
+        res["tire_load_" + c] = np.empty(nout)
     for k in range(nout):
         a_zs, a_ph, a_th, _, M, Ft, u = model.forces(Yout[:, k].tolist(), road_out[:, k].tolist(),
                                                      fa_out[:, k].tolist())
@@ -703,7 +1096,12 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
         for j, c in enumerate(CORNERS):
             res["defl_" + c][k] = u[j]
             res["f_tire_" + c][k] = Ft[j]
+            res["tire_load_" + c][k] = model.L0[j] - Ft[j]
+    if ride:
+        _, _, C = wk_state_space()
+        res["a_z_s_w"] = C @ Yout[15:23]
     res["stats_history"] = {n: stats_hist[i].copy() for i, n in enumerate(STATS)}
+    res["stats_history"].update(new_hist)
     if t_end >= ts_start and run_max is not None:
         for i, n in enumerate(STATS[:7]):
             res[n] = float(run_max[i])
@@ -712,11 +1110,28 @@ def simulate(params: dict | None = None, t_end: float = 20.0, t_out=None, y0=Non
     else:
         for n in STATS:
             res[n] = 0.0
+    for n in NEW_STATS:
+        res[n] = 0.0
+    if t_end >= ts_start:
+        if window.vmax is None:  # the window opens at t_end: the values at that instant
+            window.add_point(y, road_out[:, -1] if nout else [seg_road.scalar(t_end, j) for j in range(4)])
+        T = t_end - ts_start
+        lmin = window.tire_load_min(window.vmax)
+        for j, c in enumerate(CORNERS):
+            res["tire_load_min_" + c] = float(lmin[j])
+            res["airborne_time_" + c] = float(window.air[j])
+        if ride:
+            res["a_z_s_wrms"] = math.sqrt(max(y[23], 0.0) / T) if T > 0 else 0.0
+            for j, c in enumerate(CORNERS):
+                res["f_tire_dyn_rms_" + c] = math.sqrt(max(y[24 + j], 0.0) / T) if T > 0 else 0.0
+                res["defl_max_" + c] = float(window.umax[j])
     res["int_a_z_s_sq"] = float(y[14])
     res["final_state"] = {n: float(y[i]) for i, n in enumerate(STATES)}
     res["info"] = {"n_steps": n_steps, "n_events": n_events, "n_redo": n_redo,
+                   "n_contact_events": n_contact,
                    "n_segments": len(segs), "wall_s": _time.perf_counter() - wall0,
-                   "rtol": rtol, "atol": atol}
+                   "rtol": rtol, "atol": atol, "ride_metrics": ride,
+                   "wk_atol": float(wk_atol) if ride else None}
     return res
 
 
