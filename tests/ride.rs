@@ -200,3 +200,34 @@ fn without_ride_metrics_they_read_zero() {
         );
     }
 }
+
+/// Just before a road edge, the statistics of a run on a 1 ms grid (whose
+/// solver has reached the edge already, looking ahead) are those of a run
+/// stopped there: the edge's values count only from the edge on.
+#[test]
+fn statistics_before_an_edge_do_not_see_it() {
+    let cfg = Config {
+        tolerance: 1e-8,
+        ..Config::default()
+    };
+    let mut fine = Sim::new(cfg.clone());
+    fine.start(0.0).unwrap();
+    // edges of the default road at k / (2 f): 10.03102 s and 10.08273 s
+    let points = [10.031, 10.032, 10.082, 10.083];
+    for k in 1..=10_083 {
+        let t = k as f64 * 1e-3;
+        fine.advance(t).unwrap();
+        if points.iter().any(|&p| (p - t).abs() < 1e-9) {
+            let mut one = Sim::new(cfg.clone());
+            one.start(0.0).unwrap();
+            one.advance(t).unwrap();
+            let (a, b) = (fine.stats(), one.stats());
+            for ((name, x), (_, y)) in all_stats(&a).into_iter().zip(all_stats(&b)) {
+                assert!(
+                    (x - y).abs() <= 1e-6 * x.abs().max(1.0),
+                    "t = {t}: {name} {x} on the grid, {y} in one call"
+                );
+            }
+        }
+    }
+}

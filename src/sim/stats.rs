@@ -204,7 +204,9 @@ impl<const N: usize> Run<N> {
                 self.track_wheels(&mut wheels, &peaks, a, &x_a, b, y);
             }
         }
-        // the extension and the deflection now: the end of the window so far
+        // an edge the statistics have reached, the extension and the
+        // deflection now: the end of the window so far
+        wheels.reach(self.now.t);
         let road = self.road_now();
         for j in 0..4 {
             wheels.v_max[j] = wheels.v_max[j].max(y[Z_U + j] - road[j]);
@@ -262,6 +264,7 @@ impl<const N: usize> Run<N> {
             self.track_to_state(b, &x_b);
         }
         self.stats.tracked_to = self.stats.tracked_to.max(b);
+        self.stats.wheels.reach(self.stats.tracked_to);
     }
 
     /// [`Sim::track_to`] with the state at b known.
@@ -288,6 +291,7 @@ impl<const N: usize> Run<N> {
             }
             self.stats.tracked_to = b;
         }
+        self.stats.wheels.reach(self.stats.tracked_to);
     }
 
     /// Maxima over the last RK4 step from the cubic Hermite interpolant of

@@ -9,7 +9,7 @@
 use super::*;
 
 /// What the window keeps of the wheels.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Wheels {
     /// max of v_j = Z_u,j - z_road,j over the window
     pub(super) v_max: [f64; 4],
@@ -17,6 +17,23 @@ pub(super) struct Wheels {
     pub(super) defl_max: [f64; 4],
     /// seconds of the window with zero tire load
     pub(super) airborne: [f64; 4],
+    /// the tire extensions at a road edge the solver has reached but the
+    /// current time may not have (look-ahead), and the edge's time
+    /// (infinite: none); they count once the statistics reach it
+    pub(super) at_edge: [f64; 4],
+    pub(super) edge_t: f64,
+}
+
+impl Default for Wheels {
+    fn default() -> Self {
+        Wheels {
+            v_max: [0.0; 4],
+            defl_max: [0.0; 4],
+            airborne: [0.0; 4],
+            at_edge: [f64::NEG_INFINITY; 4],
+            edge_t: f64::INFINITY,
+        }
+    }
 }
 
 impl Wheels {
@@ -24,6 +41,20 @@ impl Wheels {
         w.f64s(&self.v_max);
         w.f64s(&self.defl_max);
         w.f64s(&self.airborne);
+        w.f64s(&self.at_edge);
+        w.f64(self.edge_t);
+    }
+
+    /// The extensions of a pending edge, once the statistics reach time `t`.
+    #[inline]
+    pub(super) fn reach(&mut self, t: f64) {
+        if t >= self.edge_t {
+            for (v, e) in self.v_max.iter_mut().zip(self.at_edge) {
+                *v = v.max(e);
+            }
+            self.at_edge = [f64::NEG_INFINITY; 4];
+            self.edge_t = f64::INFINITY;
+        }
     }
 
     pub(super) fn load(r: &mut Reader) -> Result<Wheels, BlobError> {
@@ -31,9 +62,14 @@ impl Wheels {
             v_max: r.f64s()?,
             defl_max: r.f64s()?,
             airborne: r.f64s()?,
+            at_edge: r.f64s()?,
+            edge_t: r.f64()?,
         };
         let non_negative = wheels.defl_max.iter().chain(&wheels.airborne);
+        let pending = wheels.edge_t.is_finite() == wheels.at_edge.iter().all(|v| v.is_finite());
         if !wheels.v_max.iter().all(|v| v.is_finite())
+            || !pending
+            || wheels.edge_t.is_nan()
             || !non_negative.into_iter().all(|v| v.is_finite() && *v >= 0.0)
         {
             return Err(BlobError::Invalid("wheel statistics"));
@@ -85,6 +121,19 @@ impl<const N: usize> Run<N> {
         for j in 0..4 {
             let v = &mut self.stats.wheels.v_max[j];
             *v = v.max(y[Z_U + j] - road[j]);
+        }
+    }
+
+    /// [`Run::note_tire_extension`] at a road edge at the solver's time,
+    /// on the road before it (`after` false) or after it: they count once
+    /// the statistics reach the edge, which the current time may not have
+    /// (the solver steps past communication points).
+    pub(super) fn note_edge_extension(&mut self) {
+        let (y, road) = (*self.stepper.y(), self.solver_road());
+        let w = &mut self.stats.wheels;
+        w.edge_t = self.stepper.t();
+        for j in 0..4 {
+            w.at_edge[j] = w.at_edge[j].max(y[Z_U + j] - road[j]);
         }
     }
 
@@ -168,12 +217,13 @@ impl<const N: usize> Run<N> {
             self.car.kinematics(x_b)
         };
         let wt = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
-        let rate = |x: &[f64; NX], j: usize| {
-            x[Z_S + VEL] + wt[j][0] * x[THETA + VEL] + wt[j][1] * x[PHI + VEL] - x[Z_U + j + VEL]
-        };
+        // the signs at the ends from u-dot_j itself, with the cosines of
+        // each end: a step's end and the next one's start must agree, or a
+        // reversal on the boundary between them is lost
+        let du_a = self.car.kinematics(x_a).du;
         let mut polys = None;
         for (j, wt_j) in wt.iter().enumerate() {
-            let (r_a, r_b) = (rate(x_a, j), rate(x_b, j));
+            let (r_a, r_b) = (du_a[j], kin.du[j]);
             if (r_a > 0.0) == (r_b > 0.0) {
                 continue;
             }
