@@ -30,6 +30,7 @@ from paper_sweep.config import SweepConfig
 from paper_sweep.store import ConfigMismatch, Store, read_rows
 
 POINTS = [(s, a, b) for s in (0.0, 2.0) for a in (0.0, 90.0) for b in (180.0,)]
+CORNERS = ("fl", "fr", "rl", "rr")
 
 
 def sweep(*args, timeout=300):
@@ -78,6 +79,52 @@ def test_local_cluster_equals_single_fmpy_runs(local_sweep, single_runs):
     # the FMU itself says a 20 s doStep used the solver (not a stub result)
     assert all(r["solver_nfev"] > 1000 for r in got.values())
     assert len(workers) >= 1
+
+
+def test_the_new_statistics_are_columns_of_their_own(local_sweep):
+    out, _ = local_sweep
+    from paper_sweep import PAPER_STATS, RIDE_STATS, TIRE_STATS
+    from paper_sweep.store import columns
+    with open(out / "results.csv", newline="") as fh:
+        header = next(csv.reader(fh))
+    # the paper's eight where they were, then the tire and ride groups
+    assert header == columns(STATS)
+    assert header[3:3 + len(PAPER_STATS)] == PAPER_STATS
+    assert set(TIRE_STATS) | set(RIDE_STATS) <= set(header)
+    for r in rows_by_point(out).values():
+        # the paper's linear tire pulls on this road and never leaves it
+        assert all(r[f"airborne_time_{c}"] == 0.0 for c in CORNERS)
+        assert all(r[f"tire_load_min_{c}"] < 0.0 for c in CORNERS)
+        assert r["a_z_s_wrms"] > 0 and all(r[f"f_tire_dyn_rms_{c}"] > 0 for c in CORNERS)
+        assert all(0.05 < r[f"defl_max_{c}"] < 0.5 for c in CORNERS)
+
+
+def test_stat_groups_on_the_command_line():
+    from paper_sweep import PAPER_STATS, RIDE_STATS, TIRE_STATS
+    from paper_sweep.cli import names
+    assert names("paper") == PAPER_STATS
+    assert names("all") == STATS == PAPER_STATS + TIRE_STATS + RIDE_STATS
+    assert names("z_s_max,ride,a_z_s_wrms") == ["z_s_max"] + RIDE_STATS
+
+
+def test_tire_contact_1_end_to_end(fmu_path, fmu_unzipped, model_description, tmp_path):
+    # the default road (sigma 1, alpha 0, beta 180) and one the bar acts on
+    log = sweep("run", "--fmu", fmu_path, "--sigma", "1", "--alpha", "0,90", "--beta", "180",
+                "--set", "tire_contact=1", "--serial", "--quiet", "--out", tmp_path)
+    assert "2 runs ok" in log, log
+    got = rows_by_point(tmp_path)
+    from fmpy import simulate_fmu
+    for (s, a, b), r in got.items():
+        for c in CORNERS:
+            assert r[f"airborne_time_{c}"] > 0.5, (a, c, r[f"airborne_time_{c}"])
+            assert r[f"tire_load_min_{c}"] >= 0.0, (a, c, r[f"tire_load_min_{c}"])
+        res = simulate_fmu(fmu_unzipped, model_description=model_description,
+                           fmi_type="CoSimulation", stop_time=20.0, output_interval=20.0,
+                           relative_tolerance=1e-6, output=STATS,
+                           start_values={"sigma": s, "road_alpha": a, "road_beta": b,
+                                         "tire_contact": 1})
+        for n in STATS:
+            assert r[n] == float(res[n][-1]), (a, n)
 
 
 def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):

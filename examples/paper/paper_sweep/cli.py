@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import STATS
+from . import STAT_GROUPS, STATS
 from . import engine as E
 from .config import Execution, Mode, SweepConfig
 from .errors import UserError
@@ -46,7 +46,13 @@ def floats(text):
 
 
 def names(text):
-    out = [x for x in text.replace(" ", "").split(",") if x]
+    """Comma-separated output names; a group name (STAT_GROUPS: paper, tires,
+    ride, all) stands for its statistics. Each name once, in the order given."""
+    out = []
+    for x in text.replace(" ", "").split(","):
+        for n in STAT_GROUPS.get(x, [x] if x else []):
+            if n not in out:
+                out.append(n)
     if not out:
         raise argparse.ArgumentTypeError("empty list")
     return out
@@ -77,7 +83,11 @@ def _common(p, stats=True):
                         "--set k_bar_ref=3e5 (repeatable)")
     if stats:
         p.add_argument("--stats", type=names, default=list(STATS),
-                       help="statistics outputs to collect (default: all eight: %s)" % ",".join(STATS))
+                       help="statistics outputs to collect, comma separated; the groups "
+                            "paper (the eight of SPEC 1.6), tires (tire_load_min_*, "
+                            "airborne_time_*) and ride (a_z_s_wrms, f_tire_dyn_rms_*, "
+                            "defl_max_*) stand for their outputs (default: all = "
+                            "paper,tires,ride)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="use this running Dask cluster as it is (default: start a LocalCluster "
                         "with one worker per core)")

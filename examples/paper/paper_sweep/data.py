@@ -19,6 +19,11 @@ UNITS = {
     "theta_max": (180 / math.pi, "deg", "max |θ|"),
     "a_z_s_rms": (1.0, "m/s²", "RMS of Z̈_s"),
     **{f"z_u_max_{c}": (1e3, "mm", "max |Z_u|") for c in CORNERS},
+    **{f"tire_load_min_{c}": (1e-3, "kN", "min tire load") for c in CORNERS},
+    **{f"airborne_time_{c}": (1.0, "s", "airborne time") for c in CORNERS},
+    "a_z_s_wrms": (1.0, "m/s²", "W_k-weighted RMS of Z̈_s"),
+    **{f"f_tire_dyn_rms_{c}": (1e-3, "kN", "RMS dynamic tire force") for c in CORNERS},
+    **{f"defl_max_{c}": (1e3, "mm", "max |suspension deflection|") for c in CORNERS},
 }
 
 

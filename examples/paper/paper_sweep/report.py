@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import CORNERS, Results
+from .data import CORNERS, UNITS, Results
 from .store import load_runs
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
@@ -625,18 +625,17 @@ def _means_table(R: Results):
     sig = [s for s in R.sigmas() if R.has_map(s)]
     if not sig:
         return []
-    units = {"z_s_max": (1e3, "mm"), "phi_max": (180 / math.pi, "deg"),
-             "theta_max": (180 / math.pi, "deg"), "a_z_s_rms": (1.0, "m/s²"),
-             **{f"z_u_max_{c}": (1e3, "mm") for c in CORNERS}}
-    out = ["| statistic (mean over the plane / worst cell) | "
+    out = ["| statistic (mean over the plane / worst cell: the largest value, the smallest "
+           "for `tire_load_min_*`) | "
            + " | ".join(f"σ = {_sig(s)}" for s in sig) + " |",
            "| --- |" + " --- |" * len(sig)]
     for st in R.stats:
-        k, u = units.get(st, (1.0, ""))
+        k, u = UNITS.get(st, (1.0, ""))[:2]
         cells = []
+        worst = np.min if st.startswith("tire_load_min") else np.max
         for s in sig:
             z = M.z(st, s)
-            cells.append(f"{k * z.mean():.3g} / {k * z.max():.3g}")
+            cells.append(f"{k * z.mean():.3g} / {k * worst(z):.3g}")
         out.append(f"| `{st}` [{u}] | " + " | ".join(cells) + " |")
     return out + [""]
 
