@@ -543,8 +543,9 @@ def _contact_claim(C: Results):
     return Claim(19, "concl.", "With the bar there is always a wheel in contact with the ground.",
                  HOLDS if ok else FAILS, ev,
                  "The model is written about static equilibrium and its linear tire can pull; "
-                 "a wheel is counted off the ground when its tire is stretched by more than its "
-                 "static load m_s g (b or a)/(a + b)/2 + m_u g (g = 9.80665 m/s²). With the 8 cm "
+                 "a wheel is counted off the ground when its total load tire_load = L0 − F_t "
+                 "(SPEC 1.7: the static load L0 from the FMU's g and the axle shares, less the "
+                 "dynamic tire force) is not positive. With the 8 cm "
                  "square wave at 9.67 Hz (the wheel-hop frequency is about 11.6 Hz) some wheel "
                  f"leaves the ground in {some} of the {len(C.rows)} checked runs.")
 

@@ -13,7 +13,7 @@ points only calls ``fmi2Reset``.  Every point starts with the same sequence
     exitInitializationMode
 
 then ``Runner.run`` takes one doStep(0, stop_time) and reads the statistics,
-``Runner.run_contact`` steps through the window sampling the tire forces;
+``Runner.run_contact`` steps through the window sampling the tire loads;
 both end with reset.  The workers import this module by name, so the
 package must be installed where they run (remote.check_cluster); the
 extracted FMU and the instances are globals of this module, kept from one
@@ -35,6 +35,7 @@ from .errors import ParameterError, UserError
 
 
 SWEPT = ("sigma", "road_alpha", "road_beta")
+CORNERS = ("fl", "fr", "rl", "rr")
 CONTACT = ["off_fl", "off_fr", "off_rl", "off_rr", "all_off", "min_contact", "tension_max"]
 COUNTERS = ("solver_nfev", "solver_steps")
 DIR_VARIABLE = "FULLCAR_SWEEP_DIR"
@@ -185,19 +186,16 @@ class Runner:
         """Ground contact over the statistics window, sampled every
         cfg.sample s (default 1 ms) through fmi2DoStep.
 
-        The model is written about static equilibrium (no gravity), so its tire
-        force is the dynamic part; a wheel is counted off the ground when the
-        tire is stretched by more than its static load m_s g (b or a)/(a+b)/2 +
-        m_u g (the FMU's tire, linear, keeps pulling instead).  Returns
-        off_fl..off_rr (fraction of the window each wheel is off), all_off
-        (fraction with no wheel on the ground), min_contact (fewest wheels on
-        the ground at a sample), tension_max (largest tire tension / static
-        load)."""
-        g = 9.80665
-        m_s, a, b = (self.start_value(n, cfg) for n in ("m_s", "a", "b"))
-        loads = [m_s * g * b / (a + b) / 2 + self.start_value("m_u_front", cfg) * g] * 2 + \
-                [m_s * g * a / (a + b) / 2 + self.start_value("m_u_rear", cfg) * g] * 2
-        vr = self._vrs(f"f_tire_{c}" for c in ("fl", "fr", "rl", "rr"))
+        A wheel is off the ground at a sample when its total tire load
+        tire_load_j = L0_j − F_t,j (SPEC 1.7, the static load from the FMU's
+        g and axle shares, less the dynamic tire force) is not positive: the
+        linear tire of the paper (tire_contact = 0) then pulls the wheel
+        down, the unilateral one (1) carries nothing.  Returns off_fl..off_rr
+        (fraction of the samples each wheel is off), all_off (fraction with
+        no wheel on the ground), min_contact (fewest wheels on the ground at
+        a sample), tension_max (largest F_t,j / L0_j: above 1 the tire
+        pulls)."""
+        vr = self._vrs([f"tire_load_{c}" for c in CORNERS] + [f"f_tire_{c}" for c in CORNERS])
         s = self.slave
         t_stop = cfg.stop_time
         t_on = self.start_value("stats_t_start", cfg)
@@ -214,11 +212,11 @@ class Runner:
         get = s.getReal
         step = s.doStep
         for k in range(n):
-            f = get(vr)
-            flags = [f[j] > loads[j] for j in range(4)]
+            v = get(vr)
+            flags = [v[j] <= 0.0 for j in range(4)]
             for j in range(4):
                 off[j] += flags[j]
-                r = f[j] / loads[j]
+                r = v[4 + j] / (v[j] + v[4 + j])
                 if r > tmax:
                     tmax = r
             c = 4 - sum(flags)
