@@ -127,6 +127,64 @@ def test_tire_contact_1_end_to_end(fmu_path, fmu_unzipped, model_description, tm
             assert r[n] == float(res[n][-1]), (a, n)
 
 
+def test_all_airborne_check_is_sound(fmu_path, tmp_path):
+    """--all-airborne says 1 only where all four wheels are off the road at
+    once and 0 only where they never are: checked against the four tire
+    loads sampled every 0.25 ms through the window. The stepping leaves the
+    statistics as one doStep gives them, bit for bit."""
+    from paper_sweep import worker as W
+    yes = [(1.0, 0.0, 180.0)]        # the default road: all four fly 40 % of the window
+    maybe_no = [(1.0, 190.0, 340.0), (2.0, 190.0, 340.0), (2.0, 160.0, 310.0)]
+    pts = yes + maybe_no
+    grid = ["--fmu", fmu_path, "--sigma", "1,2", "--alpha", "0,160,190", "--beta", "180,310,340",
+            "--set", "tire_contact=1", "--serial", "--quiet"]
+    sweep("run", *grid, "--all-airborne", 0.005, "--out", tmp_path / "check")
+    sweep("run", *grid, "--out", tmp_path / "plain")
+    checked, plain = rows_by_point(tmp_path / "check"), rows_by_point(tmp_path / "plain")
+    assert len(checked) == len(plain) == 18
+    with open(tmp_path / "check" / "results.csv", newline="") as fh:
+        assert next(csv.reader(fh))[3:3 + len(STATS) + 3] == STATS + W.FLIGHT
+    for p in plain:
+        assert all(checked[p][n] == plain[p][n] for n in STATS), p
+    data = fmu_path.read_bytes()
+    r = W.Runner(W.extracted(data, W.fmu_digest(data)), "brute")
+    load = r._vrs([f"tire_load_{c}" for c in CORNERS])
+    cfg = SweepConfig(overrides={"tire_contact": 1})
+    verdicts = {}
+    try:
+        for p in pts:
+            v = checked[p]["all_airborne"]
+            verdicts[p] = v
+            r.start(cfg, *p)
+            r.slave.doStep(0.0, 10.0)
+            h, seen = 2.5e-4, None
+            for k in range(40000):
+                r.slave.doStep(10.0 + k * h, h)
+                if not any(r.slave.getReal(load)):
+                    seen = 10.0 + (k + 1) * h
+                    break
+            r.slave.reset()
+            if v == 0.0:
+                assert seen is None, (p, "check says never, but all four fly at", seen)
+                assert checked[p]["all_airborne_h"] == 0.005 and \
+                    checked[p]["all_airborne_by"] != checked[p]["all_airborne_by"]   # NaN
+            if seen is not None:
+                assert v != 0.0, p
+            if v == 1.0:
+                assert seen is not None and 10.0 < checked[p]["all_airborne_by"] <= 20.0, p
+    finally:
+        r.close()
+    assert verdicts[yes[0]] == 1.0
+    # on these roads the bar keeps a wheel down (if an FMU change moves them,
+    # pick others: `sweep.py run ... --all-airborne` lists the 0 cells)
+    assert 0.0 in [verdicts[p] for p in maybe_no], verdicts
+    # the check is refused without the tire that leaves the road
+    cmd = [sys.executable, str(SWEEP), "run", "--fmu", str(fmu_path), "--sigma", "1", "--alpha",
+           "0", "--beta", "0", "--all-airborne", "0.005", "--serial", "--out", str(tmp_path / "x")]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert p.returncode == 2 and "tire_contact=1" in p.stderr, p
+
+
 def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):
     out, _ = local_sweep
     folder = tmp_path / "resume"

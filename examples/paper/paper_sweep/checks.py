@@ -39,8 +39,19 @@ def check(fmu_path, cfg: SweepConfig, points):
     for n, option in zip(W.SWEPT, ("--sigma", "--alpha", "--beta")):
         for value in sorted({p[W.SWEPT.index(n)] for p in points}):
             _check_value(f"{option} {value:g}", v[n], value)
-    if cfg.mode is Mode.STATS:
-        for n in cfg.stats:
+    if cfg.mode in (Mode.STATS, Mode.FLIGHT):
+        outputs = cfg.stats
+        if cfg.mode is Mode.FLIGHT:
+            if list(cfg.stats[-len(W.FLIGHT):]) != W.FLIGHT:
+                raise UserError(f"a flight check's statistics must end with {W.FLIGHT}")
+            outputs = cfg.stats[:-len(W.FLIGHT)]
+            if int(cfg.overrides.get("tire_contact", v["tire_contact"].start)) != 1:
+                raise ParameterError("--all-airborne: the wheels leave the road only with "
+                                     "--set tire_contact=1")
+            if not 0 < cfg.sample <= cfg.stop_time:
+                raise ParameterError(f"--all-airborne {cfg.sample:g}: the sampling step must "
+                                     f"be > 0 s and at most --stop-time")
+        for n in outputs:
             if n not in v or v[n].causality != "output" or v[n].type != "Real":
                 raise ParameterError(f"--stats {n}: not a Real output of the FMU")
     if not cfg.stop_time > 0:

@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from . import STAT_GROUPS, STATS
@@ -121,6 +122,12 @@ def parser():
     p = sub.add_parser("run", help="run a sweep grid (resumes: finished points are skipped)")
     _grid_args(p)
     _common(p)
+    p.add_argument("--all-airborne", type=float, default=None, metavar="H",
+                   help="also find out whether all four wheels are off the road at once at "
+                        "some instant of the window: step the window in steps of H s (e.g. "
+                        "0.005), refined where a step cannot tell; adds the columns "
+                        "all_airborne (1 yes, 0 no, -1 undecided), all_airborne_by, "
+                        "all_airborne_h (needs --set tire_contact=1)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
 
     p = sub.add_parser("paper", help="the paper's sweep + figure-2 lines, then figures and report")
@@ -230,7 +237,13 @@ def _status(*summaries):
 def cmd_run(args):
     alphas = args.alpha if args.alpha is not None else E.angles(args.alpha_step)
     betas = args.beta if args.beta is not None else E.angles(args.beta_step)
-    return _status(_run(args, E.grid(args.sigma, alphas, betas), _config(args, args.stats), "run"))
+    if args.all_airborne is not None:
+        from .worker import FLIGHT
+        cfg = replace(_config(args, list(args.stats) + FLIGHT, Mode.FLIGHT),
+                      sample=args.all_airborne)
+    else:
+        cfg = _config(args, args.stats)
+    return _status(_run(args, E.grid(args.sigma, alphas, betas), cfg, "run"))
 
 
 def cmd_paper(args):

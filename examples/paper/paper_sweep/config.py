@@ -18,6 +18,11 @@ class Mode(enum.Enum):
     CONTACT = "contact"
     """fmi2DoStep every ``sample`` s over the statistics window, tire forces
     checked against the static wheel loads (worker.CONTACT outputs)."""
+    FLIGHT = "flight"
+    """The statistics of STATS, and whether all four wheels are off the road
+    at once at some instant of the window (worker.FLIGHT outputs, the last
+    columns): fmi2DoStep every ``sample`` s until that is proved, refined
+    where a step cannot tell (needs tire_contact = 1)."""
 
 
 @dataclass(frozen=True)
@@ -32,7 +37,7 @@ class SweepConfig:
     """The outputs written to results.csv, in this order."""
     mode: Mode = Mode.STATS
     sample: float = 1e-3
-    """Sampling step of Mode.CONTACT in s."""
+    """Sampling step of Mode.CONTACT and Mode.FLIGHT in s."""
     fmu_sha256: str = ""
     """Digest of the FMU the results were made with (set by the engine)."""
 
@@ -55,7 +60,7 @@ class SweepConfig:
         folders written before this class existed still resume)."""
         d = {"tolerance": self.tolerance, "stop_time": self.stop_time,
              "overrides": dict(self.overrides), "stats": list(self.stats)}
-        if self.mode is Mode.CONTACT:
+        if self.mode is not Mode.STATS:
             d.update(mode=self.mode.value, sample=self.sample)
         if self.fmu_sha256:
             d["fmu_sha256"] = self.fmu_sha256

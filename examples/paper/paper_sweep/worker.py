@@ -13,8 +13,9 @@ points only calls ``fmi2Reset``.  Every point starts with the same sequence
     exitInitializationMode
 
 then ``Runner.run`` takes one doStep(0, stop_time) and reads the statistics,
-``Runner.run_contact`` steps through the window sampling the tire loads;
-both end with reset.  The workers import this module by name, so the
+``Runner.run_contact`` steps through the window sampling the tire loads,
+``Runner.run_flight`` steps through it until all four wheels are proved off
+the road at once, then reads the statistics; each ends with reset.  The workers import this module by name, so the
 package must be installed where they run (remote.check_cluster); the
 extracted FMU and the instances are globals of this module, kept from one
 task to the next.
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 import os
 import shutil
 import tempfile
@@ -37,6 +39,20 @@ from .errors import ParameterError, UserError
 SWEPT = ("sigma", "road_alpha", "road_beta")
 CORNERS = ("fl", "fr", "rl", "rr")
 CONTACT = ["off_fl", "off_fr", "off_rl", "off_rr", "all_off", "min_contact", "tension_max"]
+FLIGHT = ["all_airborne", "all_airborne_by", "all_airborne_h"]
+"""Columns of Mode.FLIGHT after the statistics: all_airborne 1 (all four
+wheels off the road together at some instant of the window), 0 (never), -1
+(undecided); all_airborne_by, the end of the sampling step in which it was
+first proved (s; NaN unless 1); all_airborne_h, the step that proved it."""
+FLIGHT_MARGIN = 1e-5
+"""s: a flight, an overlap of flights or a wheel's time on the road within
+one sampling step counts only above this, ten times the error of the FMU's
+event times at tolerance 1e-6 (about 1e-6 s: 1e-6 m at a wheel speed of
+1 m/s)."""
+FLIGHT_REFINE = 10
+"""A sampling step that cannot tell is redone in this many steps ..."""
+FLIGHT_DEPTH = 2
+"""... at most this many times over (5 ms -> 0.5 ms -> 0.05 ms)."""
 COUNTERS = ("solver_nfev", "solver_steps")
 DIR_VARIABLE = "FULLCAR_SWEEP_DIR"
 """Environment variable: the folder a worker extracts the FMU into."""
@@ -230,6 +246,49 @@ class Runner:
         values = [x / n for x in off] + [all_off / n, float(min_contact), tmax]
         return values, count, (wall, cpu)
 
+    def run_flight(self, cfg: SweepConfig, sigma: float, alpha: float, beta: float):
+        """One point of Mode.FLIGHT: the statistics cfg.stats[:-3] of the run,
+        then the FLIGHT columns.
+
+        The window is stepped in steps of cfg.sample s. After a step, with
+        Δ_j the increase of airborne_time_j over it (the FMU's, exact to the
+        tolerance: its events end the solver steps), all four wheels were
+        off the road together for at least ΣΔ_j − 3h of it (each wheel is on
+        the road h − Δ_j of the step, so all four flights overlap for at least
+        h − Σ(h − Δ_j)); and they were if the four tire_load_j read 0 at its
+        end. Either proves it (all_airborne = 1) and the rest of the run is
+        one doStep. A step in which some wheel flew at most FLIGHT_MARGIN s
+        cannot hold such an instant; a step that is neither is redone from
+        its start (fmi2SetFMUstate) in FLIGHT_REFINE steps, FLIGHT_DEPTH
+        times over at most. all_airborne = 0 when every step was cleared,
+        -1 when some step stayed undecided."""
+        names = list(cfg.stats[:-len(FLIGHT)])
+        stats = self._vrs(names)
+        watch = self._vrs([f"airborne_time_{c}" for c in CORNERS]
+                          + [f"tire_load_{c}" for c in CORNERS])
+        s = self.slave
+        t_on = self.start_value("stats_t_start", cfg)
+        t_stop = cfg.stop_time
+        t0, c0 = time.perf_counter(), time.thread_time()
+        self.start(cfg, sigma, alpha, beta)
+        if t_on > 0:
+            s.doStep(currentCommunicationPoint=0.0, communicationStepSize=t_on)
+        scan = _FlightScan(s, watch, s.getReal(watch)[:4])
+        found = scan.run(t_on, t_stop, cfg.sample, 0)
+        if found is not None and found[0] < t_stop:
+            s.doStep(currentCommunicationPoint=found[0],
+                     communicationStepSize=t_stop - found[0])
+        values = s.getReal(stats)
+        count = s.getInteger(self._counters)
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        s.reset()
+        if found is not None:
+            flight = [1.0, found[0], found[1]]
+        else:
+            flight = [-1.0 if scan.undecided else 0.0, math.nan,
+                      math.nan if scan.undecided else cfg.sample]
+        return values + flight, count, (wall, cpu)
+
     def close(self):
         try:
             self.slave.terminate()
@@ -239,6 +298,47 @@ class Runner:
             self.slave.freeInstance()
         except Exception:
             pass
+
+
+class _FlightScan:
+    """The stepping of Runner.run_flight: ``run`` steps the instance from t0
+    to t1 in steps of about h and returns (t, h) of the step that proved all
+    four wheels off the road at once (t its end, where the instance then
+    stands), or None (it stands at t1)."""
+
+    def __init__(self, slave, watch, airborne):
+        self.s, self.watch = slave, watch
+        self.prev = list(airborne)
+        self.undecided = False
+
+    def run(self, t0, t1, h, depth):
+        s = self.s
+        n = max(1, int(round((t1 - t0) / h)))
+        times = [t0 + (t1 - t0) * k / n for k in range(n)] + [t1]
+        for k in range(n):
+            t, dt = times[k], times[k + 1] - times[k]
+            state = s.getFMUstate() if depth < FLIGHT_DEPTH else None
+            try:
+                prev = self.prev
+                s.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+                v = s.getReal(self.watch)
+                d = [v[j] - prev[j] for j in range(4)]
+                if sum(d) - 3 * dt > FLIGHT_MARGIN or not any(v[4:]):
+                    return times[k + 1], h
+                self.prev = v[:4]
+                if min(d) > FLIGHT_MARGIN:        # all four flew; together?
+                    if state is None:
+                        self.undecided = True
+                        continue
+                    s.setFMUstate(state)
+                    self.prev = prev
+                    found = self.run(t, times[k + 1], dt / FLIGHT_REFINE, depth + 1)
+                    if found is not None:
+                        return found
+            finally:
+                if state is not None:
+                    s.freeFMUstate(state)
+        return None
 
 
 #: instance name -> the log of that Runner (see _capturing_callbacks)
@@ -334,6 +434,8 @@ def run_chunk(fmu, sha: str, cfg: SweepConfig, points):
         try:
             if cfg.mode is Mode.CONTACT:
                 values, count, wall = r.run_contact(cfg, sigma, alpha, beta)
+            elif cfg.mode is Mode.FLIGHT:
+                values, count, wall = r.run_flight(cfg, sigma, alpha, beta)
             else:
                 values, count, wall = r.run(cfg, sigma, alpha, beta)
             row.update(zip(cfg.stats, values))
