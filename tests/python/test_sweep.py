@@ -272,12 +272,14 @@ def test_user_errors_are_their_own_class(fmu_path, tmp_path):
     from paper_sweep import worker
     from paper_sweep.errors import ParameterError, UserError
     # an override the FMU does not have stops the sweep, as a UserError ...
+    # (the real digest: it keys the extracted folder, which must be this build's)
+    sha = worker.fmu_digest(fmu_path.read_bytes())
     with pytest.raises(ParameterError, match="--set no_such_parameter") as e:
-        worker.run_chunk(str(fmu_path), "test", SweepConfig(overrides={"no_such_parameter": 1.0}),
+        worker.run_chunk(str(fmu_path), sha, SweepConfig(overrides={"no_such_parameter": 1.0}),
                          [(0.0, 0.0, 0.0)])
     assert isinstance(e.value, UserError)
     # ... while a point the FMU fails (RK4 at a 0.5 s step diverges) is a row
-    rows = worker.run_chunk(str(fmu_path), "test",
+    rows = worker.run_chunk(str(fmu_path), sha,
                             SweepConfig(overrides={"solver": 1, "rk4_step": 0.5}), [(0.0, 0.0, 0.0)])
     worker.release()
     assert rows[0]["status"] == "error" and "no longer finite" in rows[0]["message"], rows
