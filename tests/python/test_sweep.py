@@ -185,6 +185,29 @@ def test_all_airborne_check_is_sound(fmu_path, tmp_path):
     assert p.returncode == 2 and "tire_contact=1" in p.stderr, p
 
 
+def test_modes_are_the_fmus_per_sigma(fmu_path, fmu_unzipped, model_description, tmp_path):
+    import json
+    sweep("modes", "--fmu", fmu_path, "--sigma", "0,1,2", "--out", tmp_path)
+    m = json.loads((tmp_path / "modes.json").read_text())
+    from paper_sweep.worker import fmu_digest
+    assert m["fmu_sha256"] == fmu_digest(fmu_path.read_bytes())
+    assert [r["sigma"] for r in m["modes"]] == [0.0, 1.0, 2.0]
+    from fmpy import simulate_fmu
+    names = [f"mode_{q}_{k}" for q in ("f", "zeta", "dof") for k in range(1, 8)]
+    for r in m["modes"]:
+        res = simulate_fmu(fmu_unzipped, model_description=model_description,
+                           fmi_type="CoSimulation", stop_time=0.01, output_interval=0.01,
+                           output=names, start_values={"sigma": r["sigma"]})
+        assert r["f"] == [float(res[f"mode_f_{k}"][0]) for k in range(1, 8)]
+        assert r["zeta"] == [float(res[f"mode_zeta_{k}"][0]) for k in range(1, 8)]
+        assert r["dof"] == [int(res[f"mode_dof_{k}"][0]) for k in range(1, 8)]
+    # what the bar does: a stiffer roll mode, heave and pitch untouched
+    from paper_sweep.modes import roll_mode
+    rolls = [roll_mode(r)[0] for r in m["modes"]]
+    assert rolls[0] < rolls[1] < rolls[2]
+    assert m["modes"][2]["f"][:2] == pytest.approx(m["modes"][0]["f"][:2], rel=1e-12)
+
+
 def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):
     out, _ = local_sweep
     folder = tmp_path / "resume"

@@ -134,6 +134,15 @@ def parser():
     _common(p, stats=False)
     p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
 
+    p = sub.add_parser("modes", help="the FMU's linear modes (mode_f_*, mode_zeta_*, "
+                                     "mode_dof_*) per sigma, into <out>/modes.json")
+    p.add_argument("--fmu", default=str(DEFAULT_FMU))
+    p.add_argument("--sigma", type=floats, default=PAPER_SIGMAS,
+                   help="sigma values (default 0,0.5,1,1.5,2)")
+    p.add_argument("--set", dest="overrides", type=assignment, action="append", default=[],
+                   metavar="NAME=VALUE", help="parameter override (repeatable)")
+    p.add_argument("--out", default=str(DEFAULT_OUT))
+
     p = sub.add_parser("figures", help="PNG figures 2-11 from the results in --out")
     p.add_argument("--out", default=str(DEFAULT_OUT))
 
@@ -246,6 +255,16 @@ def cmd_run(args):
     return _status(_run(args, E.grid(args.sigma, alphas, betas), cfg, "run"))
 
 
+def cmd_modes(args):
+    from . import modes
+    from .checks import check_fmu
+    check_fmu(args.fmu)
+    cfg = SweepConfig(overrides=dict(args.overrides))
+    path = modes.write(args.fmu, cfg, args.sigma, Path(args.out))
+    print(modes.format_table(modes.load(Path(args.out))))
+    print(f"modes: {path}")
+
+
 def cmd_paper(args):
     main, lines = paper_points()
     done = [_run(args, main + lines, _config(args, STATS), "paper")]
@@ -353,7 +372,8 @@ def cmd_overhead(args):
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "paper": cmd_paper, "figures": cmd_figures, "report": cmd_report,
+        return {"run": cmd_run, "paper": cmd_paper, "modes": cmd_modes, "figures": cmd_figures,
+                "report": cmd_report,
                 "bench": cmd_bench, "cost": cmd_cost,
                 "overhead": cmd_overhead}[args.cmd](args) or 0
     except UserError as e:
