@@ -89,3 +89,28 @@ class Results:
 
     def sigmas(self):
         return self.values("sigma")
+
+
+class Maps:
+    """Unique-cell maps (beta x alpha, 0..350 deg) of a sweep: 360 deg is the
+    same road as 0 deg and would count twice."""
+
+    def __init__(self, R: Results):
+        self.R = R
+        self.cache = {}
+
+    def __call__(self, stat, sigma):
+        k = (stat, sigma)
+        if k not in self.cache:
+            a, b, z = self.R.map(stat, sigma)
+            keep_a = a < 360 - 1e-9
+            keep_b = b < 360 - 1e-9
+            self.cache[k] = (a[keep_a], b[keep_b], z[np.ix_(keep_b, keep_a)])
+        return self.cache[k]
+
+    def z(self, stat, sigma):
+        return self(stat, sigma)[2]
+
+    def mesh(self, sigma=0.0):
+        a, b, _ = self(self.R.stats[0], sigma)
+        return np.meshgrid(a, b)

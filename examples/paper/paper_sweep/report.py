@@ -19,55 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import CORNERS, UNITS, Results
+from .data import CORNERS, UNITS, Maps, Results
+from .fmt import chg as _chg, deg as _deg, mm as _mm, pct as _pct, sig as _sig
 from .store import load_runs
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
 SIG = [1.0, 1.5, 2.0]
-
-
-def _pct(x):
-    return f"{100 * x:.0f} %"
-
-
-def _chg(x):
-    return f"{100 * x:+.1f} %"
-
-
-def _mm(x):
-    return f"{1e3 * x:.1f} mm"
-
-
-def _deg(x):
-    return f"{math.degrees(x):.2f}°"
-
-
-def _sig(s):
-    return f"{100 * s:g} %"
-
-
-class Maps:
-    """Unique-cell maps (beta x alpha, 0..350 deg) of the main sweep."""
-
-    def __init__(self, R: Results):
-        self.R = R
-        self.cache = {}
-
-    def __call__(self, stat, sigma):
-        k = (stat, sigma)
-        if k not in self.cache:
-            a, b, z = self.R.map(stat, sigma)
-            keep_a = a < 360 - 1e-9
-            keep_b = b < 360 - 1e-9
-            self.cache[k] = (a[keep_a], b[keep_b], z[np.ix_(keep_b, keep_a)])
-        return self.cache[k]
-
-    def z(self, stat, sigma):
-        return self(stat, sigma)[2]
-
-    def mesh(self, sigma=0.0):
-        a, b, _ = self(self.R.stats[0], sigma)
-        return np.meshgrid(a, b)
 
 
 def _argmax_cell(M, stat, sigma):
