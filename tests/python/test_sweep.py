@@ -19,6 +19,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -206,6 +207,31 @@ def test_modes_are_the_fmus_per_sigma(fmu_path, fmu_unzipped, model_description,
     rolls = [roll_mode(r)[0] for r in m["modes"]]
     assert rolls[0] < rolls[1] < rolls[2]
     assert m["modes"][2]["f"][:2] == pytest.approx(m["modes"][0]["f"][:2], rel=1e-12)
+
+
+def test_a_failed_point_drops_its_column_from_every_map(tmp_path):
+    # 2 sigmas x a 4 x 4 grid; one point of sigma 0 failed in the FMU
+    from paper_sweep.data import Results
+    cfg = SweepConfig(stats=["z_s_max"], fmu_sha256="x")
+    st = Store(tmp_path, cfg)
+    rows = []
+    for s in (0.0, 1.0):
+        for a in (0.0, 90.0, 180.0, 270.0):
+            for b in (0.0, 90.0, 180.0, 270.0):
+                bad = (s, a, b) == (0.0, 90.0, 180.0)
+                rows.append({"sigma": s, "alpha": a, "beta": b,
+                             "z_s_max": float("nan") if bad else 1.0 + s + a / 1e3 + b / 1e6,
+                             "status": "error" if bad else "ok",
+                             "message": "FMICallException | FMU log: [DISCARD] gave up" if bad else ""})
+    st.append(rows)
+    st.close()
+    R = Results(tmp_path)
+    assert [(r["sigma"], r["alpha"], r["beta"]) for r in R.failed] == [(0.0, 90.0, 180.0)]
+    a0, b0, z0 = R.map("z_s_max", 0.0)
+    a1, b1, z1 = R.map("z_s_max", 1.0)
+    assert list(a0) == list(a1) == [0.0, 180.0, 270.0] and list(b0) == list(b1) == [0.0, 90.0, 180.0, 270.0]
+    assert z0.shape == z1.shape == (4, 3) and not np.isnan(z0).any()
+    assert z1[1, 1] == 1.0 + 1.0 + 0.18 + 90e-6
 
 
 def test_resume_skips_finished_points(fmu_path, local_sweep, tmp_path):

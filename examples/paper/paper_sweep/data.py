@@ -37,6 +37,11 @@ class Results:
         self.stats = self.config.stats
         self._cols = {c: np.array([r[c] for r in self.rows]) for c in ("sigma", "alpha", "beta")}
         self._map_cache = {}
+        self._common = None
+        every = read_rows(folder / "results.csv", self.config.stats, only_ok=False)
+        self.failed = [r for r in every if r.get("status") != "ok"
+                       and key(r["sigma"], r["alpha"], r["beta"]) not in self.by_key]
+        """The points whose last run failed (status error), with their message."""
 
     def __len__(self):
         return len(self.rows)
@@ -56,13 +61,28 @@ class Results:
 
     def map(self, stat, sigma):
         """(alphas, betas, Z) with Z[i_beta, i_alpha]; the grid is the densest
-        full rectangle present for this sigma."""
+        full rectangle present for this sigma, cut to the one that every
+        sigma with a map shares: a failed point drops its alpha column from
+        the maps of every sigma, so that they compare cell by cell."""
         grid = self._map_cache.get(sigma)
         if grid is None:
-            grid = self._map_cache[sigma] = self._grid(sigma)
+            grid = self._map_cache[sigma] = self._shared_grid(sigma)
         alphas, betas = grid
         z = np.array([[self.get(stat, sigma, a, b) for a in alphas] for b in betas])
         return np.array(alphas), np.array(betas), z
+
+    def _shared_grid(self, sigma):
+        if self._common is None:
+            own = {s: self._grid(s) for s in self.values("sigma")}
+            mapped = [g for g in own.values() if len(g[0]) >= 3 and len(g[1]) >= 3]
+            shared = ((sorted(set.intersection(*(set(a) for a, _ in mapped))),
+                       sorted(set.intersection(*(set(b) for _, b in mapped)))) if mapped else None)
+            self._common = (own, shared)
+        own, shared = self._common
+        a, b = own.get(round(sigma, 9), None) or self._grid(sigma)
+        if shared is not None and len(a) >= 3 and len(b) >= 3:
+            return shared
+        return a, b
 
     def _grid(self, sigma):
         alphas = self.values("alpha", sigma=sigma)

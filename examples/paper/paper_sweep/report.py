@@ -408,7 +408,9 @@ def claim_17_stability(sw: _Sweep) -> Claim | None:
                  + "; worst max |φ|: " + ", ".join(f"{_sig(s)}: {_deg(v)}" for s, v in ph.items())
                  + "; median cell of max |φ| against σ = 0: "
                  + ", ".join(f"{_sig(s)}: {_chg(v - 1)}" for s, v in med.items())
-                 + ". No run diverged. Nothing changes at α = 0.",
+                 + (". No run diverged" if not R.failed else
+                    f". {len(R.failed)} run{'s' if len(R.failed) > 1 else ''} failed in the FMU "
+                    "(listed above)") + ". Nothing changes at α = 0.",
                  f"The median roll falls by {_pct(1 - max(med.values()))} or more; the worst heave "
                  f"falls by {_pct(1 - zs[1.0] / zs[0.0])} (σ = 100 %) to {_pct(1 - zs[2.0] / zs[0.0])} "
                  f"(σ = 200 %) but the mean heave only by {_pct(-zmean[1.0])} to {_pct(-zmean[2.0])}"
@@ -657,6 +659,15 @@ def write(folder):
              + ", ".join(_sig(s) for s in R.sigmas() if R.has_map(s)) + "} × α, β ∈ {0°, 10°, …, 360°}, "
              "plus σ = 0..200 % in 5 % steps at (α, β) = (0°, 180°), (90°, 180°), (180°, 180°) for fig. 2.")
     L.append("")
+    if R.failed:
+        L.append(f"**Failed points.** {len(R.failed)} point{'s' if len(R.failed) > 1 else ''} "
+                 f"failed in the FMU and {'are' if len(R.failed) > 1 else 'is'} left out; the "
+                 "maps leave out the α column of each for every σ, so that they still compare "
+                 "cell by cell: " + "; ".join(
+                     f"σ = {_sig(r['sigma'])}, (α, β) = ({r['alpha']:g}°, {r['beta']:g}°): "
+                     + r["message"].split("FMU log: ")[-1][:240] for r in R.failed[:5])
+                 + ("; …" if len(R.failed) > 5 else "") + ".")
+        L.append("")
     L.append("**Summary.** " + _summary(cl))
     L.append("")
     L.append("| # | fig. | paper's claim | verdict | numbers |")
