@@ -1,4 +1,5 @@
-"""PNG figures matching the paper's figures 2-11, from a results folder."""
+"""PNG figures matching the paper's figures 2-11, from a results folder, and
+figs. 12 (comfort and road holding) and 13 (airborne time, tire_contact = 1)."""
 
 from __future__ import annotations
 
@@ -195,6 +196,95 @@ def fig10(R, path):
     return path
 
 
+def _change_maps(R, rows, path, title):
+    """rows: [(label, unit, scale, fn(sigma) -> (alphas, betas, Z))]. Column 1:
+    sigma = 0 as it is; the others: the change against sigma = 0 in %, on one
+    diverging scale per row (blue = lower = better)."""
+    plt = _plt()
+    sig = [s for s in MAP_SIGMAS if R.has_map(s)]
+    if 0.0 not in sig or len(sig) < 2:
+        return None
+    fig, axes = plt.subplots(len(rows), len(sig), figsize=(3.3 * len(sig) + 1.6, 3.1 * len(rows)),
+                             squeeze=False, constrained_layout=True)
+    for i, (label, unit, scale, fn) in enumerate(rows):
+        a, b, z0 = fn(0.0)
+        lv0 = _levels([scale * z0])
+        cs = axes[i, 0].contourf(a, b, scale * z0, levels=lv0, cmap="viridis")
+        _map_axes(axes[i, 0], f"{label}, σ = 0")
+        fig.colorbar(cs, ax=axes[i, 0], shrink=0.85).set_label(f"[{unit}]")
+        rel = [100 * (fn(s)[2] / z0 - 1) for s in sig[1:]]
+        m = max(float(np.nanmax(np.abs(r))) for r in rel) or 1.0
+        from matplotlib.ticker import MaxNLocator
+        lv = MaxNLocator(nbins=20, symmetric=True).tick_values(-m, m)
+        for ax, s, r in zip(axes[i, 1:], sig[1:], rel):
+            cd = ax.contourf(a, b, r, levels=lv, cmap="RdBu_r")
+            ax.contour(a, b, r, levels=[0.0], colors="k", linewidths=0.6)
+            _map_axes(ax, f"σ = {_pct(s)} vs 0")
+        fig.colorbar(cd, ax=list(axes[i, 1:]), shrink=0.85).set_label("change [%]")
+    fig.suptitle(title)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def fig12(R, path):
+    """Comfort (a_z_s_wrms) and road holding (f_tire_dyn_rms, per axle)."""
+    def axle(corners):
+        def fn(s):
+            maps = [R.map(f"f_tire_dyn_rms_{c}", s) for c in corners]
+            return maps[0][0], maps[0][1], np.mean([z for _, _, z in maps], axis=0)
+        return fn
+    tire = "tire leaves the road" if R.config.overrides.get("tire_contact", 0) else "linear tire"
+    return _change_maps(R, [("a_z_s_wrms", "m/s²", 1.0, lambda s: R.map("a_z_s_wrms", s)),
+                            ("front f_tire_dyn_rms", "kN", 1e-3, axle(("fl", "fr"))),
+                            ("rear f_tire_dyn_rms", "kN", 1e-3, axle(("rl", "rr")))],
+                        path, f"Fig. 12: comfort (W_k-weighted RMS of Z̈_s) and road holding (RMS "
+                              f"of the dynamic tire force), {tire}; blue = lower = better")
+
+
+def fig13(R, path):
+    """With tire_contact = 1: the mean airborne share of the four wheels per
+    sigma; x marks the cells where all four are never off the road at once,
+    ? those the check could not tell."""
+    plt = _plt()
+    sig = [s for s in MAP_SIGMAS if R.has_map(s)]
+    if not sig:
+        return None
+    t_on = R.config.overrides.get("stats_t_start", 10.0)
+    span = R.config.stop_time - t_on
+    maps = {s: [R.map(f"airborne_time_{c}", s) for c in CORNERS] for s in sig}
+    mean = {s: 100 * np.mean([z for _, _, z in maps[s]], axis=0) / span for s in sig}
+    levels = _levels(list(mean.values()))
+    cols = 2 if len(sig) > 1 else 1
+    rows = (len(sig) + 1) // 2
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols + 1.2, 4.0 * rows), squeeze=False,
+                             constrained_layout=True)
+    axes = axes.ravel()
+    for ax in axes[len(sig):]:
+        ax.remove()
+    cs = None
+    for ax, s in zip(axes, sig):
+        a, b, _ = maps[s][0]
+        cs = ax.contourf(a, b, mean[s], levels=levels, cmap="cividis")
+        if "all_airborne" in R.stats:
+            _, _, f = R.map("all_airborne", s)
+            A, B = np.meshgrid(a, b)
+            ax.plot(A[f == 0], B[f == 0], "x", color="w", ms=5, mew=1.2, ls="none",
+                    label="all four never off at once")
+            ax.plot(A[f == -1], B[f == -1], "+", color="r", ms=6, mew=1.2, ls="none",
+                    label="undecided")
+        _map_axes(ax, f"σ = {_pct(s)}")
+    if cs is not None:
+        fig.colorbar(cs, ax=list(axes[:len(sig)]), shrink=0.9).set_label(
+            "airborne time, mean of the 4 wheels [% of the window]")
+    axes[0].legend(loc="lower left", fontsize=7, framealpha=0.7)
+    fig.suptitle("Fig. 13: tire leaves the road (tire_contact = 1): airborne time; x: the "
+                 "four wheels are never off the road all at once")
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def make_all(folder):
     folder = Path(folder)
     R = Results(folder)
@@ -218,4 +308,10 @@ def make_all(folder):
     if "a_z_s_rms" in have:
         out.append(_sigma_maps(R, "a_z_s_rms", "Fig. 11: RMS chassis acceleration",
                                folder / "fig11_azs_rms_maps.png"))
+    ride = {"a_z_s_wrms"} | {f"f_tire_dyn_rms_{c}" for c in CORNERS}
+    if ride <= have and R.has_map(0.0) and np.nanmax(R.map("a_z_s_wrms", 0.0)[2]) > 0:
+        out.append(fig12(R, folder / "fig12_comfort_road_holding.png"))
+    air = {f"airborne_time_{c}" for c in CORNERS}
+    if air <= have and R.config.overrides.get("tire_contact", 0) == 1:
+        out.append(fig13(R, folder / "fig13_airborne.png"))
     return [p for p in out if p is not None]

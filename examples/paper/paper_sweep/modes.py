@@ -21,7 +21,8 @@ wheels; on the symmetric car left and right tie and the left one is named)."""
 
 
 def measure(fmu, cfg: SweepConfig, sigmas) -> dict:
-    """{"fmu_sha256", "overrides", "modes": [{"sigma", "f", "zeta", "dof"}]}."""
+    """{"fmu_sha256", "overrides", "road_f" (Hz, the road's frequency, for the
+    report), "modes": [{"sigma", "f", "zeta", "dof"}]}."""
     data = Path(fmu).read_bytes()
     sha = W.fmu_digest(data)
     runner = W.Runner(W.extracted(data, sha), "modes")
@@ -29,16 +30,18 @@ def measure(fmu, cfg: SweepConfig, sigmas) -> dict:
     z_vr = runner._vrs(f"mode_zeta_{k}" for k in range(1, N_MODES + 1))
     d_vr = runner._vrs(f"mode_dof_{k}" for k in range(1, N_MODES + 1))
     rows = []
+    road_f = None
     try:
         for s in sigmas:
             runner.start(cfg, s, 0.0, 0.0)       # the modes do not depend on the road
             rows.append({"sigma": float(s), "f": list(runner.slave.getReal(f_vr)),
                          "zeta": list(runner.slave.getReal(z_vr)),
                          "dof": [int(x) for x in runner.slave.getInteger(d_vr)]})
+            road_f = runner.slave.getReal(runner._vrs(["road_f"]))[0]
             runner.slave.reset()
     finally:
         runner.close()
-    return {"fmu_sha256": sha, "overrides": dict(cfg.overrides), "modes": rows}
+    return {"fmu_sha256": sha, "overrides": dict(cfg.overrides), "road_f": road_f, "modes": rows}
 
 
 def write(fmu, cfg: SweepConfig, sigmas, folder: Path) -> Path:

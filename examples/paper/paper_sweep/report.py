@@ -21,6 +21,8 @@ import numpy as np
 
 from .data import CORNERS, UNITS, Maps, Results
 from .fmt import chg as _chg, deg as _deg, mm as _mm, pct as _pct, sig as _sig
+from . import sections as S
+from .modes import load as load_modes
 from .store import load_runs
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
@@ -52,11 +54,13 @@ class Claim:
 
 
 class _Sweep:
-    """What the claim functions read: the results folders and the
-    unique-cell maps of the main sweep."""
+    """What the claim functions read: the results folders (the sweep, its
+    ground-contact and settling checks, and a sweep with tire_contact = 1
+    and the all-airborne check) and the unique-cell maps of the sweep."""
 
-    def __init__(self, R: Results, contact: Results | None, settle: Results | None):
-        self.R, self.contact, self.settle = R, contact, settle
+    def __init__(self, R: Results, contact: Results | None, settle: Results | None,
+                 flight: Results | None = None):
+        self.R, self.contact, self.settle, self.flight = R, contact, settle, flight
         self.M = Maps(R)
         self.A, self.B = self.M.mesh()
         self.have_maps = all(R.has_map(s) for s in [0.0] + SIG)
@@ -436,11 +440,16 @@ def claim_18_energy_to_wheels(sw: _Sweep) -> Claim | None:
 
 
 def claim_19_ground_contact(sw: _Sweep) -> Claim:
-    """Conclusion: with the bar a wheel always touches the ground (contact/)."""
+    """Conclusion: with the bar a wheel always touches the ground. Judged with
+    the tire that leaves the road (the flight sweep, tire_contact = 1), else
+    with the linear tire's sampled check (contact/)."""
+    if S.has_flight(sw.flight):
+        return _flight_claim(sw.flight)
     if sw.contact is not None and len(sw.contact):
         return _contact_claim(sw.contact)
-    return Claim(19, "concl.", "There is always a wheel in contact with the ground.", NA,
-                 "The ground-contact check (contact/) was not run.")
+    return Claim(19, "concl.", "With the bar there is always a wheel in contact with the ground.",
+                 NA, "Neither the sweep with tire_contact = 1 (contact1/) nor the ground-contact "
+                 "check (contact/) was run.")
 
 
 CLAIMS = [
@@ -467,10 +476,44 @@ CLAIMS = [
 """One function per claim of the paper, in the order of the report."""
 
 
-def claims(R: Results, contact: Results | None, settle: Results | None):
+def claims(R: Results, contact: Results | None, settle: Results | None,
+           flight: Results | None = None):
     """The claims that the results can test, in the order of CLAIMS."""
-    sw = _Sweep(R, contact, settle)
+    sw = _Sweep(R, contact, settle, flight)
     return [c for c in (f(sw) for f in CLAIMS) if c is not None]
+
+
+def _flight_claim(F: Results):
+    """Claim 19 with the tire that leaves the road: the share of the plane
+    where all four wheels are off the road at once (sections.flight_table)."""
+    tab = S.flight_table(F)
+    t_on, t_stop = S.window(F)
+    bar = [s for s in tab if s > 0]
+    text = "With the bar there is always a wheel in contact with the ground."
+    if not bar:
+        return Claim(19, "concl.", text, NA, f"`{F.folder.name}/` has no map with a bar (σ > 0).")
+    verdict = (FAILS if any(tab[s]["yes"] > 0 for s in bar) else
+               HOLDS if all(tab[s]["no"] == 1 for s in bar) else PARTLY)
+    air = [t["air"][c] for t in tab.values() for c in CORNERS]
+    ev = (f"With tires that can leave the road (`tire_contact = 1`, `{F.folder.name}/`), all "
+          f"four wheels are off the road at the same instant at some time of [{t_on:g}, "
+          f"{t_stop:g}] s in " + ", ".join(f"{_pct(t['yes'])} (σ = {_sig(s)})"
+                                           for s, t in tab.items())
+          + " of the (α, β) plane; they never are in "
+          + ", ".join(f"{_pct(t['no'])}" for t in tab.values())
+          + (", undecided " + ", ".join(f"{_pct(t['undecided'])}" for t in tab.values())
+             if any(t["undecided"] for t in tab.values()) else "")
+          + f". Over the plane a wheel is airborne {_pct(min(air))} to {_pct(max(air))} of the "
+          "window on average (per wheel and σ).")
+    return Claim(19, "concl.", text, verdict, ev,
+                 "The paper's tire is linear and never leaves the road (it pulls the wheel "
+                 "down instead), so the claim is judged with the unilateral tire of SPEC 1.7: "
+                 "the tire carries at most the static wheel load, and the wheel flies when it "
+                 "would pull. Whether all four fly at once is proved by a run-time check in the "
+                 "worker (section 'Ground contact')."
+                 + (f" All four fly together at some instant in {_pct(tab[0.0]['yes'])} of the "
+                    f"plane without bar and in {_pct(min(tab[s]['yes'] for s in bar))} to "
+                    f"{_pct(max(tab[s]['yes'] for s in bar))} with one." if 0.0 in tab else ""))
 
 
 def _contact_claim(C: Results):
@@ -621,12 +664,24 @@ def _summary(cl):
     return text
 
 
+CONTACT1 = "contact1"
+"""The folder, next to a sweep's results, of the same sweep with tire_contact = 1."""
+
+
+def _results(folder: Path) -> Results | None:
+    return Results(folder) if (folder / "results.csv").exists() else None
+
+
 def write(folder):
     folder = Path(folder)
     R = Results(folder)
-    contact = Results(folder / "contact") if (folder / "contact" / "results.csv").exists() else None
-    settle = Results(folder / "settle") if (folder / "settle" / "results.csv").exists() else None
-    cl = claims(R, contact, settle)
+    contact = _results(folder / "contact")
+    settle = _results(folder / "settle")
+    # the sweep with the tire that leaves the road: this one, or contact1/ next to it
+    other = _results(folder / CONTACT1) if S.tire_contact(R) == 0 else None
+    flight = R if S.has_flight(R) else other if S.has_flight(other) else None
+    cl = claims(R, contact, settle, flight)
+    modes = load_modes(folder)
     cfg = R.config
     runs = load_runs(folder)
     bench = []
@@ -659,15 +714,17 @@ def write(folder):
              + ", ".join(_sig(s) for s in R.sigmas() if R.has_map(s)) + "} × α, β ∈ {0°, 10°, …, 360°}, "
              "plus σ = 0..200 % in 5 % steps at (α, β) = (0°, 180°), (90°, 180°), (180°, 180°) for fig. 2.")
     L.append("")
-    if R.failed:
-        L.append(f"**Failed points.** {len(R.failed)} point{'s' if len(R.failed) > 1 else ''} "
-                 f"failed in the FMU and {'are' if len(R.failed) > 1 else 'is'} left out; the "
-                 "maps leave out the α column of each for every σ, so that they still compare "
-                 "cell by cell: " + "; ".join(
-                     f"σ = {_sig(r['sigma'])}, (α, β) = ({r['alpha']:g}°, {r['beta']:g}°): "
-                     + r["message"].split("FMU log: ")[-1][:240] for r in R.failed[:5])
-                 + ("; …" if len(R.failed) > 5 else "") + ".")
-        L.append("")
+    for name, X in (("", R), (f"{CONTACT1}/", other)):
+        if X is not None and X.failed:
+            L.append(f"**Failed points{' of ' + name if name else ''}.** {len(X.failed)} "
+                     f"point{'s' if len(X.failed) > 1 else ''} failed in the FMU and "
+                     f"{'are' if len(X.failed) > 1 else 'is'} left out; the maps leave out "
+                     "the α column of each for every σ, so that they still compare cell by "
+                     "cell: " + "; ".join(
+                         f"σ = {_sig(r['sigma'])}, (α, β) = ({r['alpha']:g}°, {r['beta']:g}°): "
+                         + r["message"].split("FMU log: ")[-1][:240] for r in X.failed[:5])
+                     + ("; …" if len(X.failed) > 5 else "") + ".")
+            L.append("")
     L.append("**Summary.** " + _summary(cl))
     L.append("")
     L.append("| # | fig. | paper's claim | verdict | numbers |")
@@ -681,6 +738,19 @@ def write(folder):
         if c.detail:
             L.append(f"- **{c.number}.** {c.detail}")
     L.append("")
+    L.append("## Ground contact (claim 19)")
+    L.append("")
+    L.extend(S.ground_contact_section(R, flight, contact, CONTACT1))
+    if S.has_ride(R) or S.has_ride(other):
+        L.append("## Comfort and road holding")
+        L.append("")
+        label = {0: "Linear tire (the paper's)", 1: "Tire that leaves the road"}
+        L.extend(S.ride_section([(label[S.tire_contact(x)], x) for x in (R, other)
+                                 if S.has_ride(x)]))
+    if modes is not None:
+        L.append("## Linear modes: what the bar does to the roll frequency")
+        L.append("")
+        L.extend(S.modes_section(modes, cfg.fmu_sha256))
     L.append("## Means and worst cells of the maps")
     L.append("")
     L.append("Over the unique cells α, β ∈ {0°, …, 350°} (360° is the same road as 0°).")
@@ -699,6 +769,9 @@ def write(folder):
     figs = sorted(p.name for p in folder.glob("fig*.png"))
     for name in figs:
         L.append(f"- [{name}]({name})")
+    if other is not None:
+        for name in sorted(p.name for p in (folder / CONTACT1).glob("fig*.png")):
+            L.append(f"- [{CONTACT1}/{name}]({CONTACT1}/{name}) (tire that leaves the road)")
     L.append("")
     L.append("## Cost")
     L.append("")
