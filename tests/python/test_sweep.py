@@ -297,14 +297,33 @@ def test_existing_scheduler_is_used_unchanged(fmu_path, local_sweep, tmp_path):
         assert all(r[n] == rows_by_point(out)[p][n] for n in STATS), p
 
 
-def test_figures_and_report_from_a_small_grid(fmu_path, tmp_path):
-    sweep("run", "--fmu", fmu_path, "--sigma", "0,1,1.5,2", "--alpha-step", 90,
-          "--beta-step", 90, "--out", tmp_path, "--quiet")
-    log = sweep("figures", "--out", tmp_path)
+@pytest.fixture(scope="module")
+def small_grid(fmu_path, tmp_path_factory):
+    """What `sweep.py paper` makes, on a 90 deg grid: the sweep, the same with
+    tire_contact = 1 and the all-airborne check in contact1/, the modes,
+    figures and both reports."""
+    out = tmp_path_factory.mktemp("small_grid")
+    grid = ["--fmu", fmu_path, "--sigma", "0,1,1.5,2", "--alpha-step", 90, "--beta-step", 90,
+            "--quiet"]
+    sweep("run", *grid, "--out", out)
+    sweep("run", *grid, "--set", "tire_contact=1", "--all-airborne", 0.005,
+          "--out", out / "contact1")
+    sweep("modes", "--fmu", fmu_path, "--out", out)
+    logs = [sweep("figures", "--out", out / "contact1"), sweep("figures", "--out", out)]
+    sweep("report", "--out", out / "contact1")
+    sweep("report", "--out", out)
+    return out, logs
+
+
+def test_figures_and_report_from_a_small_grid(small_grid):
+    tmp_path, logs = small_grid
     pngs = sorted(p.name for p in tmp_path.glob("fig*.png"))
-    for n in range(2, 12):
-        assert any(name.startswith(f"fig{n:02d}") for name in pngs), (n, pngs, log)
-    sweep("report", "--out", tmp_path)
+    for n in range(2, 13):
+        assert any(name.startswith(f"fig{n:02d}") for name in pngs), (n, pngs, logs)
+    # fig. 13 (airborne time) only where the tires can leave the road
+    assert not (tmp_path / "fig13_airborne.png").exists()
+    assert (tmp_path / "contact1" / "fig13_airborne.png").stat().st_size > 10_000
+    assert (tmp_path / "contact1" / "fig12_comfort_road_holding.png").exists()
     report = (tmp_path / "report.md").read_text()
     for n in range(1, 20):
         assert f"\n| {n} |" in report, f"claim {n} missing from the report"
@@ -315,6 +334,80 @@ def test_figures_and_report_from_a_small_grid(fmu_path, tmp_path):
     sw = R._Sweep(Results(tmp_path), None, None)
     assert [f(sw).number for f in R.CLAIMS] == list(range(1, 20))
     assert [f.__name__[len("claim_"):][:2] for f in R.CLAIMS] == [f"{n:02d}" for n in range(1, 20)]
+
+
+def _claims_table(report):
+    """{claim number: verdict} of a report's first table."""
+    out = {}
+    for line in report.split("| # | fig. |", 1)[1].split("\n\n", 1)[0].splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        out[int(cells[0])] = cells[3].strip("*")
+    return out
+
+
+def _section(report, title):
+    assert f"\n## {title}" in report, f"section {title!r} missing"
+    return report.split(f"\n## {title}", 1)[1].split("\n## ", 1)[0]
+
+
+def test_report_judges_contact_comfort_modes_and_compares_the_tire_laws(small_grid):
+    import json
+    out, _ = small_grid
+    report = (out / "report.md").read_text()
+    report1 = (out / "contact1" / "report.md").read_text()
+    flight = read_rows(out / "contact1" / "results.csv")
+    unique = [r for r in flight if r["alpha"] < 360 and r["beta"] < 360]
+
+    # claim 19 is judged with the tire that leaves the road, from contact1/
+    verdicts, verdicts1 = _claims_table(report), _claims_table(report1)
+    some_bar_cell_flies = any(r["all_airborne"] == 1 for r in unique if r["sigma"] > 0)
+    assert some_bar_cell_flies        # all four fly at once somewhere on the default 8 cm road
+    assert verdicts[19] == verdicts1[19] == "does not hold"
+    row19 = next(line for line in report.splitlines() if line.startswith("| 19 |"))
+    assert "tire_contact = 1" in row19
+    for s in (0.0, 1.0, 2.0):
+        cells = [r for r in unique if r["sigma"] == s]
+        yes = np.mean([r["all_airborne"] == 1 for r in cells])
+        assert f"{100 * yes:.0f} % (σ = {100 * s:g} %)" in row19, (s, yes, row19)
+
+    # the ground-contact table: airborne share per wheel and sigma, recomputed here
+    ground = _section(report, "Ground contact (claim 19)")
+    for s in (0.0, 1.0, 1.5, 2.0):
+        cells = [r for r in unique if r["sigma"] == s]
+        share = [np.mean([r[f"airborne_time_{c}"] for r in cells]) / 10.0 for c in CORNERS]
+        assert all(x > 0.3 for x in share)
+        assert f"| {100 * s:g} % | " + " | ".join(f"{100 * x:.0f} %" for x in share) in ground
+    assert "How it is known" in ground and "--all-airborne 0.005" in ground
+
+    # comfort and road holding, for both tire laws, against sigma = 0
+    ride = _section(report, "Comfort and road holding")
+    main = [r for r in read_rows(out / "results.csv") if r["alpha"] < 360 and r["beta"] < 360]
+    for rows, label in ((main, "Linear tire"), (unique, "Tire that leaves the road")):
+        assert label in ride
+        w = {s: np.mean([r["a_z_s_wrms"] for r in rows if r["sigma"] == s]) for s in (0.0, 2.0)}
+        assert f"| 200 % | {w[2.0]:.2f} ({100 * (w[2.0] / w[0.0] - 1):+.1f} %)" in ride
+    assert "**Finding.**" in ride
+
+    # the modes table: the FMU's values from modes.json, and roll stiffens
+    modes = _section(report, "Linear modes: what the bar does to the roll frequency")
+    m = {r["sigma"]: r for r in json.loads((out / "modes.json").read_text())["modes"]}
+    for s in (0.0, 1.0, 2.0):
+        k = m[s]["dof"].index(2)
+        assert f"{m[s]['f'][k]:.3f}, {m[s]['zeta'][k]:.3f}, roll (phi)" in modes
+    assert m[0.0]["f"][m[0.0]["dof"].index(2)] < m[2.0]["f"][m[2.0]["dof"].index(2)]
+
+    # which verdicts change: the two reports' verdicts, side by side
+    comp = _section(report, "When the tires can leave the road: which verdicts change")
+    changed = []
+    for n in range(1, 20):
+        line = next(x for x in comp.splitlines() if x.startswith(f"| {n} |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[2] == verdicts[n] and cells[3].split("**")[1] == verdicts1[n], (n, line)
+        if verdicts[n] != verdicts1[n]:
+            changed.append(n)
+            assert line.endswith("← |"), line
+    assert (f"{len(changed)} claims change verdict" in comp) if changed else \
+        ("No claim changes verdict." in comp)
 
 
 def test_user_errors_are_their_own_class(fmu_path, tmp_path):

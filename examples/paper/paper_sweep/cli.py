@@ -130,7 +130,9 @@ def parser():
                         "all_airborne_h (needs --set tire_contact=1)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
 
-    p = sub.add_parser("paper", help="the paper's sweep + figure-2 lines, then figures and report")
+    p = sub.add_parser("paper", help="the paper's sweep + figure-2 lines, the contact and "
+                                     "settling checks, the same sweep with tire_contact = 1 "
+                                     "(contact1/), the modes, then figures and reports")
     _common(p, stats=False)
     p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default out/paper)")
 
@@ -238,6 +240,12 @@ def settle_points():
     return E.grid(CONTACT_SIGMAS, SETTLE_ANGLES, SETTLE_ANGLES)
 
 
+# the second full sweep: the same points with the tire that leaves the road
+# (tire_contact = 1), and the check whether all four wheels fly at once
+CONTACT1 = "contact1"
+FLIGHT_SAMPLE = 5e-3
+
+
 def _status(*summaries):
     """Exit status: 0 when every point is ok, 1 when any point failed."""
     return 1 if any(s["failed"] for s in summaries) else 0
@@ -276,10 +284,20 @@ def cmd_paper(args):
                          overrides={**{k: v for k, v in args.overrides if k != "stats_t_start"},
                                     "stats_t_start": SETTLE_T_START}, stats=STATS)
     done.append(_run(args, settle_points(), settle, "settle", out=out / "settle"))
+    from .worker import FLIGHT
+    contact1 = SweepConfig(tolerance=args.tolerance, stop_time=args.stop_time,
+                           overrides={**dict(args.overrides), "tire_contact": 1},
+                           stats=STATS + FLIGHT, mode=Mode.FLIGHT, sample=FLIGHT_SAMPLE)
+    done.append(_run(args, main + lines, contact1, "contact1", out=out / CONTACT1))
+    from . import modes
+    cfg_modes = SweepConfig(overrides=dict(args.overrides))
+    print(f"modes: {modes.write(args.fmu, cfg_modes, PAPER_SIGMAS, out)}")
     from . import figures
-    for p in figures.make_all(out):
-        print(f"figure: {p}")
+    for folder in (out, out / CONTACT1):
+        for p in figures.make_all(folder):
+            print(f"figure: {p}")
     from . import report
+    print(f"report: {report.write(out / CONTACT1)}")
     print(f"report: {report.write(out)}")
     if _status(*done):
         print("error: paper: " + ", ".join(f"{s['failed']} {s['label']} points" for s in done

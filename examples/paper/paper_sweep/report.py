@@ -681,6 +681,7 @@ def write(folder):
     other = _results(folder / CONTACT1) if S.tire_contact(R) == 0 else None
     flight = R if S.has_flight(R) else other if S.has_flight(other) else None
     cl = claims(R, contact, settle, flight)
+    cl1 = claims(other, None, None, flight) if other is not None and len(other) else None
     modes = load_modes(folder)
     cfg = R.config
     runs = load_runs(folder)
@@ -714,6 +715,9 @@ def write(folder):
              + ", ".join(_sig(s) for s in R.sigmas() if R.has_map(s)) + "} × α, β ∈ {0°, 10°, …, 360°}, "
              "plus σ = 0..200 % in 5 % steps at (α, β) = (0°, 180°), (90°, 180°), (180°, 180°) for fig. 2.")
     L.append("")
+    changed = []
+    if cl1 is not None:
+        comparison, changed = S.comparison_section(cl, cl1, CONTACT1, R, other)
     for name, X in (("", R), (f"{CONTACT1}/", other)):
         if X is not None and X.failed:
             L.append(f"**Failed points{' of ' + name if name else ''}.** {len(X.failed)} "
@@ -725,7 +729,11 @@ def write(folder):
                          + r["message"].split("FMU log: ")[-1][:240] for r in X.failed[:5])
                      + ("; …" if len(X.failed) > 5 else "") + ".")
             L.append("")
-    L.append("**Summary.** " + _summary(cl))
+    L.append("**Summary.** " + _summary(cl) + (
+        f" With tires that can leave the road (`{CONTACT1}/`) {len(changed)} claims change "
+        f"verdict ({', '.join(str(a.number) for a, _ in changed)})." if changed else
+        f" With tires that can leave the road (`{CONTACT1}/`) no claim changes verdict."
+        if cl1 is not None else ""))
     L.append("")
     L.append("| # | fig. | paper's claim | verdict | numbers |")
     L.append("| --- | --- | --- | --- | --- |")
@@ -751,6 +759,10 @@ def write(folder):
         L.append("## Linear modes: what the bar does to the roll frequency")
         L.append("")
         L.extend(S.modes_section(modes, cfg.fmu_sha256))
+    if cl1 is not None:
+        L.append("## When the tires can leave the road: which verdicts change")
+        L.append("")
+        L.extend(comparison)
     L.append("## Means and worst cells of the maps")
     L.append("")
     L.append("Over the unique cells α, β ∈ {0°, …, 350°} (360° is the same road as 0°).")

@@ -1,5 +1,6 @@
 """The report's sections beyond the paper's figures: ground contact with the
-tire that leaves the road, comfort and road holding, the linear modes.
+tire that leaves the road, comfort and road holding, the linear modes, and
+which claims change verdict when the tires can leave the road.
 
 Each function takes results folders (data.Results) and returns the lines of
 its section, every number computed from them.
@@ -294,3 +295,54 @@ def _road_line(m: dict, row: dict) -> str:
     return (f"The road's {f:g} Hz lies above {below} of the {len(row['f'])} modes "
             f"(σ = {sig(row['sigma'])}), between {max([x for x in row['f'] if x < f] or [0]):.2f} "
             f"and {min([x for x in row['f'] if x > f] or [float('inf')]):.2f} Hz.")
+
+
+def _scale_lines(R0: Results, R1: Results):
+    """How far the car moves with each tire law: the worst heave and roll."""
+    worst = {}
+    for R in (R0, R1):
+        M = Maps(R)
+        sg = map_sigmas(R)
+        if not sg or not {"z_s_max", "phi_max"} <= set(R.stats):
+            return []
+        worst[tire_contact(R)] = (max(float(M.z("z_s_max", s).max()) for s in sg),
+                                  max(float(M.z("phi_max", s).max()) for s in sg))
+    if set(worst) != {0, 1}:
+        return []
+    (z0, p0), (z1, p1) = worst[0], worst[1]
+    return [f"With the tire that leaves the road this road throws the car about: the largest "
+            f"max |Z_s| of any cell and σ is {1e3 * z1:.0f} mm against {1e3 * z0:.0f} mm with "
+            f"the linear tire, the largest roll {np.degrees(p1):.1f}° against "
+            f"{np.degrees(p0):.1f}°. The verdicts of that column describe the model on the "
+            "paper's square-wave road, far outside the range a linearized suspension stands "
+            "for.", ""]
+
+
+def comparison_section(cl0, cl1, folder1: str, R0: Results, R1: Results):
+    """The claims of the main sweep (linear tire) next to those of the sweep
+    with tire_contact = 1: which change verdict."""
+    by1 = {c.number: c for c in cl1}
+    both = [(c, by1[c.number]) for c in cl0 if c.number in by1]
+    changed = [(a, b) for a, b in both if a.verdict != b.verdict]
+    L = [f"The claim checks above, run again on `{folder1}/` (the same {len(both)} checks, the "
+         "same points, `tire_contact = 1`). Claim 19 is judged with the tire that leaves "
+         "the road in both columns.", "",
+         *_scale_lines(R0, R1),
+         "| # | paper's claim | linear tire (the paper's) | tire leaves the road |",
+         "| --- | --- | --- | --- |"]
+    for a, b in both:
+        mark = " ←" if a.verdict != b.verdict else ""
+        L.append(f"| {a.number} | {a.text} | {a.verdict} | **{b.verdict}**{mark} |")
+    L.append("")
+    if changed:
+        L.append(f"**{len(changed)} claims change verdict** ("
+                 + ", ".join(str(a.number) for a, _ in changed) + "). With the tire that "
+                 "leaves the road:")
+        L.append("")
+        for a, b in changed:
+            L.append(f"- **{a.number}** ({a.verdict} → {b.verdict}): {b.evidence}")
+        L.append("")
+    else:
+        L.append("No claim changes verdict.")
+        L.append("")
+    return L, changed
