@@ -7,7 +7,9 @@ the ``FullCar`` FMU (``road_mode = 0``, inputs ``road_in_fl`` .. ``road_in_rr``)
 Every master couples them the same way, zero-order-hold Jacobi: at each
 communication point t_k the road heights z_j(t_k) are passed to FullCar and
 held over [t_k, t_k + h], then both FMUs step. Every CSV row k holds the
-values at t_k: the road heights the master read there and FullCar's outputs.
+values at t_k: the road heights the master read there and FullCar's outputs (every Real
+output of its modelDescription.xml: positions, velocities, tire loads, the
+statistics and ride metrics).
 
 Paths are relative to this file (the repo root is two levels up), so the
 examples run from anywhere.
@@ -44,10 +46,13 @@ CORNERS = ("fl", "fr", "rl", "rr")
 ROAD_OUTPUTS = tuple(f"z_{c}" for c in CORNERS)          # Road -> master
 CAR_INPUTS = tuple(f"road_in_{c}" for c in CORNERS)      # master -> FullCar
 CONNECTIONS = tuple(zip(ROAD_OUTPUTS, CAR_INPUTS))
-CAR_OUTPUTS = ("z_s", "phi", "theta") + tuple(f"z_u_{c}" for c in CORNERS)
+CAR_POSITIONS = ("z_s", "phi", "theta") + tuple(f"z_u_{c}" for c in CORNERS)
+"""FullCar's positions: what two runs are compared on (max_abs_diff)."""
+TIRE_LOADS = tuple(f"tire_load_{c}" for c in CORNERS)
+RECORDED = CAR_POSITIONS + TIRE_LOADS
+"""FullCar's outputs a run records by default (--all-outputs: every one)."""
 # FullCar's own applied road (road_mode = 1 runs record these as the road).
 CAR_ROAD = tuple(f"road_{c}" for c in CORNERS)
-COLUMNS = ("time",) + ROAD_OUTPUTS + CAR_OUTPUTS
 UNITS = {"phi": "rad", "theta": "rad"}
 
 # FullCar's DefaultExperiment.
@@ -73,6 +78,13 @@ class Experiment:
     stop: float = STOP
     step: float = STEP
     tolerance: float = TOLERANCE
+    outputs: tuple = RECORDED
+    """FullCar's outputs to record at each communication point."""
+
+    @property
+    def columns(self) -> tuple:
+        """The table's and the CSV's columns: time, the road heights, the outputs."""
+        return ("time",) + ROAD_OUTPUTS + tuple(self.outputs)
 
     @property
     def n_steps(self) -> int:
@@ -155,6 +167,19 @@ def variable(fmu: Path, name: str):
     return vs[name]
 
 
+def car_outputs(fmu: Path = FULLCAR_FMU) -> tuple:
+    """Every Real output of FullCar, as its modelDescription.xml lists them,
+    the positions first (the tire loads, the statistics and ride metrics
+    included): what --all-outputs records."""
+    names = [v.name for v in model_description(fmu).modelVariables
+             if v.causality == "output" and v.type == "Real"]
+    missing = [n for n in CAR_POSITIONS + TIRE_LOADS if n not in names]
+    if missing:
+        raise CosimError(f"{fmu.name} has no outputs {missing}; rebuild it with "
+                         "`cargo xtask bundle`")
+    return CAR_POSITIONS + tuple(n for n in names if n not in CAR_POSITIONS)
+
+
 def value_reference(fmu: Path, name: str) -> int:
     return int(variable(fmu, name).valueReference)
 
@@ -213,6 +238,10 @@ def parse_args(master: str, doc: str, argv=None):
                     help=f"FullCar's solver tolerance (default {TOLERANCE:g})")
     ap.add_argument("--name", default=master,
                     help=f"file stem of the CSV and PNG (default {master})")
+    ap.add_argument("--all-outputs", action="store_true",
+                    help="record every Real output of FullCar (velocities, accelerations, "
+                         "tire forces and loads, the statistics and ride metrics), not only "
+                         "the positions and tire loads")
     ap.add_argument("--no-plot", action="store_true", help="write the CSV only")
     return ap.parse_args(argv)
 
@@ -223,11 +252,12 @@ def experiment_from_args(args) -> Experiment:
     car = dict(CAR_PARAMS)
     car.update(dict(args.car_set))
     return Experiment(road=typed_params(ROAD_FMU, road), car=typed_params(FULLCAR_FMU, car),
-                      stop=args.stop, step=args.step, tolerance=args.tolerance)
+                      stop=args.stop, step=args.step, tolerance=args.tolerance,
+                      outputs=car_outputs() if args.all_outputs else RECORDED)
 
 
 def main(master: str, doc: str, run, argv=None, fmus=(FULLCAR_FMU, ROAD_FMU)) -> int:
-    """Command line of every example: run(exp) -> array of COLUMNS, then
+    """Command line of every example: run(exp) -> array of exp.columns, then
     CSV + plot into the output folder."""
     args = parse_args(master, doc, argv)
     require_fmus(*fmus)
@@ -242,11 +272,12 @@ def main(master: str, doc: str, run, argv=None, fmus=(FULLCAR_FMU, ROAD_FMU)) ->
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / f"{args.name}.csv"
-    write_csv(csv_path, data)
+    write_csv(csv_path, data, exp.columns)
     written = [csv_path]
     if not args.no_plot:
         png_path = out / f"{args.name}.png"
-        plot(png_path, data, f"{master}: Road ({args.road}) -> FullCar, h = {exp.step:g} s")
+        plot(png_path, as_dict(data, exp.columns),
+             f"{master}: Road ({args.road}) -> FullCar, h = {exp.step:g} s")
         written.append(png_path)
     print(f"{master}: {exp.n_steps} steps of {exp.step:g} s in {wall:.2f} s wall; "
           f"wrote {', '.join(str(p) for p in written)}")
@@ -258,28 +289,27 @@ def main(master: str, doc: str, run, argv=None, fmus=(FULLCAR_FMU, ROAD_FMU)) ->
 # ---------------------------------------------------------------------------
 
 def new_table(exp: Experiment) -> np.ndarray:
-    """An (n + 1) x len(COLUMNS) table, NaN-filled, times set."""
-    data = np.full((exp.n_steps + 1, len(COLUMNS)), np.nan)
+    """An (n + 1) x len(exp.columns) table, NaN-filled, times set."""
+    data = np.full((exp.n_steps + 1, len(exp.columns)), np.nan)
     data[:, 0] = exp.times()
     return data
 
 
-def check_table(data: np.ndarray, master: str) -> np.ndarray:
+def check_table(data: np.ndarray, master: str, exp: Experiment) -> np.ndarray:
     bad = ~np.isfinite(data)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise CosimError(f"{master}: {int(bad.sum())} missing or non-finite values "
-                         f"(first: {COLUMNS[c]} at row {r})")
+                         f"(first: {exp.columns[c]} at row {r})")
     return data
 
 
-def write_csv(path: Path, data: np.ndarray) -> None:
+def write_csv(path: Path, data: np.ndarray, columns) -> None:
     """All digits (repr precision), so that round-off comparisons survive."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(COLUMNS)
-        for row in data:
-            w.writerow([repr(float(x)) for x in row])
+        w.writerow(columns)
+        w.writerows([repr(x) for x in row] for row in data.tolist())
 
 
 def read_csv(path: Path) -> dict:
@@ -290,18 +320,19 @@ def read_csv(path: Path) -> dict:
     return {name: body[:, i] for i, name in enumerate(header)}
 
 
-def as_dict(data: np.ndarray) -> dict:
-    return {name: data[:, i] for i, name in enumerate(COLUMNS)}
+def as_dict(data: np.ndarray, columns) -> dict:
+    return {name: data[:, i] for i, name in enumerate(columns)}
 
 
-def plot(path: Path, data, title: str) -> None:
+def plot(path: Path, d: dict, title: str) -> None:
+    """Road, body heave, body angles, wheel heave and tire loads against time;
+    d: {column: array}."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    d = data if isinstance(data, dict) else as_dict(data)
     t = d["time"]
-    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    fig, axes = plt.subplots(5, 1, figsize=(10, 12), sharex=True)
     for name in ROAD_OUTPUTS:
         axes[0].step(t, d[name], where="post", lw=0.8, label=name)
     axes[0].set_ylabel("road [m]")
@@ -313,7 +344,11 @@ def plot(path: Path, data, title: str) -> None:
     for c in CORNERS:
         axes[3].plot(t, d[f"z_u_{c}"], lw=0.8, label=f"z_u_{c}")
     axes[3].set_ylabel("wheel heave [m]")
-    axes[3].set_xlabel("time [s]")
+    for name in TIRE_LOADS:
+        axes[4].plot(t, 1e-3 * np.asarray(d[name]), lw=0.8, label=name)
+    axes[4].axhline(0.0, color="k", lw=0.6)
+    axes[4].set_ylabel("tire load L0 - F_t [kN]\n(< 0: the linear tire pulls)")
+    axes[4].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8, ncol=4)
@@ -323,7 +358,7 @@ def plot(path: Path, data, title: str) -> None:
     plt.close(fig)
 
 
-def max_abs_diff(a: dict, b: dict, names=CAR_OUTPUTS) -> dict:
+def max_abs_diff(a: dict, b: dict, names=CAR_POSITIONS) -> dict:
     """{name: (max |a - b|, time of it)} over the common time grid."""
     if len(a["time"]) != len(b["time"]) or np.max(np.abs(a["time"] - b["time"])) > 1e-9:
         raise CosimError("the two runs have different time grids")

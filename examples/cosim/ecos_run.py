@@ -105,7 +105,7 @@ def _run(exp: C.Experiment) -> "C.np.ndarray":
             C.check(got == value, ident, f"set to {value!r}, reads {got!r}")
 
         road_ids = [f"{C.ROAD}::{z}" for z in C.ROAD_OUTPUTS]
-        car_ids = [f"{C.CAR}::{name}" for name in C.CAR_OUTPUTS]
+        car_ids = [f"{C.CAR}::{name}" for name in exp.outputs]
         data = C.new_table(exp)
         times = [sim.get_time()]
 
@@ -143,7 +143,7 @@ def _run(exp: C.Experiment) -> "C.np.ndarray":
         sim.terminate()
     finally:
         sim.free()
-    return C.check_table(data, "ecos_run")
+    return C.check_table(data, "ecos_run", exp)
 
 
 if __name__ == "__main__":

@@ -90,7 +90,7 @@ def run(exp: C.Experiment) -> "C.np.ndarray":
         car = Slave(C.FULLCAR_FMU, C.CAR, work)
         road.initialize(exp, exp.road)
         car.initialize(exp, exp.car)
-        z_vr, in_vr, out_vr = road.vrs(C.ROAD_OUTPUTS), car.vrs(C.CAR_INPUTS), car.vrs(C.CAR_OUTPUTS)
+        z_vr, in_vr, out_vr = road.vrs(C.ROAD_OUTPUTS), car.vrs(C.CAR_INPUTS), car.vrs(exp.outputs)
         data = C.new_table(exp)
         h = exp.step
         for k, t in enumerate(data[:, 0]):
@@ -105,7 +105,7 @@ def run(exp: C.Experiment) -> "C.np.ndarray":
             car.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         road.close()
         car.close()
-        return C.check_table(data, "fmpy_loop")
+        return C.check_table(data, "fmpy_loop", exp)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
@@ -123,7 +123,7 @@ def run_standalone(exp: C.Experiment) -> "C.np.ndarray":
     try:
         car = Slave(C.FULLCAR_FMU, C.CAR, work)
         car.initialize(exp, params)
-        road_vr, out_vr = car.vrs(C.CAR_ROAD), car.vrs(C.CAR_OUTPUTS)
+        road_vr, out_vr = car.vrs(C.CAR_ROAD), car.vrs(exp.outputs)
         data = C.new_table(exp)
         for k, t in enumerate(data[:, 0]):
             data[k, 1:5] = car.slave.getReal(road_vr)
@@ -132,7 +132,7 @@ def run_standalone(exp: C.Experiment) -> "C.np.ndarray":
                 break
             car.slave.doStep(currentCommunicationPoint=t, communicationStepSize=exp.step)
         car.close()
-        return C.check_table(data, "fmpy standalone")
+        return C.check_table(data, "fmpy standalone", exp)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

@@ -42,7 +42,7 @@ if __package__ in (None, ""):
 import common as C  # noqa: E402
 from fmpy_loop import Slave  # noqa: E402
 
-POSITIONS = C.CAR_OUTPUTS
+POSITIONS = C.CAR_POSITIONS
 T_EDGE = 10.0     # the measured edges: the first ones after T_EDGE (permanent regime)
 WINDOW = 10.0     # length of the measured responses [s]
 DTAU = 2.5e-4     # their sampling [s]

@@ -149,7 +149,7 @@ def run(exp: C.Experiment, osp: Path = C.OSP_FILE) -> "C.np.ndarray":
                 print(line, file=sys.stderr)
     if errors:
         raise C.CosimError("libcosim logged errors:\n" + "\n".join(errors))
-    return C.check_table(data, "libcosim_run")
+    return C.check_table(data, "libcosim_run", exp)
 
 
 def _simulate(exp, path, h_ns, n, CosimExecution, CosimObserver, CosimVariableType,
@@ -183,7 +183,7 @@ def _simulate(exp, path, h_ns, n, CosimExecution, CosimObserver, CosimVariableTy
     last = CosimObserver.create_last_value()
     C.check(exe.add_observer(last), "adding the last-value observer", last_error)
     columns = [(C.ROAD, fmu[C.ROAD], name) for name in C.ROAD_OUTPUTS] + \
-              [(C.CAR, fmu[C.CAR], name) for name in C.CAR_OUTPUTS]
+              [(C.CAR, fmu[C.CAR], name) for name in exp.outputs]
     for inst, f, name in columns:
         C.check(series.start_time_series(idx[inst], C.value_reference(f, name),
                                          CosimVariableType.REAL),

@@ -89,7 +89,7 @@ def report(what, diff):
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_master_runs_and_writes(out_dir, master):
-    d = run_example(out_dir, master, name=master)
+    d = run_example(out_dir, master, "--all-outputs", name=master)
     assert len(d["time"]) == 20001
     np.testing.assert_allclose(d["time"], 1e-3 * np.arange(20001), rtol=0, atol=1e-12)
     assert d["z_fl"][0] == 0.08 and d["z_rl"][0] == -0.08   # right-continuous, beta = 180
@@ -97,12 +97,70 @@ def test_master_runs_and_writes(out_dir, master):
 
 @pytest.mark.parametrize("master", MASTERS[1:])
 def test_masters_agree(out_dir, master):
-    ref = run_example(out_dir, "fmpy_loop", name="fmpy_loop")
-    other = run_example(out_dir, master, name=master)
+    ref = run_example(out_dir, "fmpy_loop", "--all-outputs", name="fmpy_loop")
+    other = run_example(out_dir, master, "--all-outputs", name=master)
     road = report(f"(a) {master} vs fmpy_loop, road", C.max_abs_diff(other, ref, C.ROAD_OUTPUTS))
     car = report(f"(a) {master} vs fmpy_loop, car", C.max_abs_diff(other, ref))
     assert road == 0.0, "the masters read different road heights"
     assert car <= ROUND_OFF
+
+
+@pytest.mark.parametrize("master", MASTERS[1:])
+def test_masters_agree_on_every_output(out_dir, master):
+    """Every Real output of FullCar, the tire loads and statistics included,
+    to 1e-9 of its scale, but for two rows: at t = 0 FMPy reads FullCar
+    before its first doStep, when the road heights it has just set have not
+    reached the outputs that depend on them directly (road_*, f_tire_*,
+    tire_load_*), while libcosim and ecos hand them over during
+    initialization; ecos's 10 000th point, 9.999999999999897 s, lies before
+    stats_t_start = 10 s, so its statistics still read 0 there."""
+    ref = run_example(out_dir, "fmpy_loop", "--all-outputs", name="fmpy_loop")
+    other = run_example(out_dir, master, "--all-outputs", name=master)
+    allowed = {0} | ({10000} if master == "ecos_run" else set())
+    differ = {}
+    for n in C.car_outputs():
+        scale = max(1.0, float(np.max(np.abs(ref[n]))))
+        rows = set(np.flatnonzero(np.abs(other[n] - ref[n]) > 1e-9 * scale).tolist())
+        assert rows <= allowed, (n, sorted(rows)[:5])
+        if rows:
+            differ[n] = sorted(rows)
+    print(f"(a) {master} vs fmpy_loop: {len(C.car_outputs())} outputs agree to 1e-9 of their "
+          f"scale; at rows {sorted(allowed)} these differ: {sorted(differ)}")
+    assert {"f_tire_fl", "tire_load_fl"} <= set(differ)      # the t = 0 row is a real difference
+
+
+def test_csv_holds_every_output_and_the_tire_loads(out_dir, model_description):
+    d = run_example(out_dir, "fmpy_loop", "--all-outputs", name="fmpy_loop")
+    md = {v.name: v for v in model_description.modelVariables}
+    real_outputs = [n for n, v in md.items() if v.causality == "output" and v.type == "Real"]
+    with open(out_dir / "fmpy_loop.csv") as fh:
+        header = fh.readline().strip().split(",")
+    assert header[:5] == ["time", *C.ROAD_OUTPUTS]
+    assert sorted(header[5:]) == sorted(real_outputs) and header[5:12] == list(C.CAR_POSITIONS)
+    # tire_load = L0 - F_t with the static loads of SPEC 1.7, from the start values
+    p = {n: float(md[n].start) for n in ("g", "m_s", "a", "b", "m_u_front", "m_u_rear")}
+    l0 = {"f": p["g"] * (p["m_s"] * p["b"] / (2 * (p["a"] + p["b"])) + p["m_u_front"]),
+          "r": p["g"] * (p["m_s"] * p["a"] / (2 * (p["a"] + p["b"])) + p["m_u_rear"])}
+    window = d["time"] >= 10.0
+    for c in C.CORNERS:
+        np.testing.assert_allclose(d[f"tire_load_{c}"] + d[f"f_tire_{c}"], l0[c[0]], rtol=1e-12)
+        # the linear tire pulls: the load goes negative; the exact minimum lies
+        # at or below the sampled one, and the wheel never flies
+        sampled = float(np.min(d[f"tire_load_{c}"][window]))
+        assert d[f"tire_load_min_{c}"][-1] <= sampled + 1e-9 < 0.0
+        assert d[f"tire_load_min_{c}"][-1] >= sampled - 0.1 * abs(sampled)
+        assert np.all(d[f"airborne_time_{c}"] == 0.0)
+    assert d["a_z_s_wrms"][-1] > 0 and all(d[f"f_tire_dyn_rms_{c}"][-1] > 0 for c in C.CORNERS)
+
+
+def test_tire_contact_1_through_the_coupled_run(out_dir):
+    d = run_example(out_dir, "fmpy_loop", "--car-set", "tire_contact=1", "--all-outputs",
+                    name="contact1")
+    for c in C.CORNERS:
+        assert np.all(d[f"tire_load_{c}"] >= 0.0)               # the tire never pulls
+        assert np.any(d[f"tire_load_{c}"][d["time"] >= 10.0] == 0.0)   # ... and lets go
+        assert d[f"airborne_time_{c}"][-1] > 1.0
+        assert d[f"tire_load_min_{c}"][-1] == 0.0
 
 
 # ---------------------------------------------------------------------------
