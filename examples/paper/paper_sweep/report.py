@@ -80,10 +80,12 @@ def claim_01_fig2_sigma_at_alpha0(sw: _Sweep) -> Claim | None:
     i100 = int(np.argmin(np.abs(s_line - 1.0)))
     rise = z_line[i100] > z_line[0] * (1 + 1e-6)
     fall = z_line[-1] < z_line[i100] * (1 - 1e-6)
-    contrast = []
+    contrast, shapes = [], []
     for a, b in [(90.0, 180.0), (180.0, 180.0)]:
         ss, zz = R.line("z_s_max", "sigma", alpha=a, beta=b)
         if len(ss) >= 2:
+            j = int(np.argmin(np.abs(ss - 1.0)))
+            shapes.append(bool(zz[j] > zz[0] * (1 + 1e-6) and zz[-1] < zz[j] * (1 - 1e-6)))
             contrast.append(f"at α = {a:g}°, β = {b:g}° (where the bar can act) max Z_s goes "
                             f"from {_mm(zz[0])} at σ = 0 to {_mm(zz[-1])} at σ = "
                             f"{_sig(ss[-1])} ({_chg(zz[-1] / zz[0] - 1)}), "
@@ -95,8 +97,10 @@ def claim_01_fig2_sigma_at_alpha0(sw: _Sweep) -> Claim | None:
     detail = ("With α = 0 the road is the same left and right, so φ and Z_u,fl − Z_u,fr stay "
               "exactly 0 and the bar moment M = −σ K_f s² (φ − (Z_u,fl − Z_u,fr)/s) is 0 "
               "(SPEC 1.4): no left-right symmetric model can show the paper's effect. "
-              + ("For contrast, " + "; ".join(contrast) + ". Neither shows the paper's "
-                 "rise up to 100 % followed by a fall." if contrast else ""))
+              + ("For contrast, " + "; ".join(contrast) + ". "
+                 + ("Neither shows" if not any(shapes) else "Both show" if all(shapes)
+                    else "One of them shows")
+                 + " the paper's rise up to 100 % followed by a fall." if contrast else ""))
     return Claim(1, "2", "At α = 0, β = 180°, a bar with σ ≤ 100 % increases the vertical "
                  "chassis displacement; σ > 100 % reduces it.", verdict, ev, detail)
 
@@ -128,8 +132,12 @@ def claim_03_fig3_heave_reduced(sw: _Sweep) -> Claim | None:
                  PARTLY if ok else FAILS,
                  f"Over the (α, β) plane, against σ = 0 (mean {_mm(cs[1.0]['mean0'])}): "
                  + ev + ". Not at α = 0, where the bar does nothing (claim 1).",
-                 "The reduction is modest in the mean and large at the worst cell, which "
-                 "is at (α, β) = ({:g}°, {:g}°) without bar.".format(
+                 "The mean changes by {} to {}, the worst cell by {} to {}; without bar the "
+                 "worst cell is at (α, β) = ({:g}°, {:g}°).".format(
+                     _chg(min(c["mean_change"] for c in cs.values())),
+                     _chg(max(c["mean_change"] for c in cs.values())),
+                     _chg(min(c["max"] / c["max0"] - 1 for c in cs.values())),
+                     _chg(max(c["max"] / c["max0"] - 1 for c in cs.values())),
                      *_argmax_cell(M, "z_s_max", 0.0)))
 
 
@@ -159,11 +167,17 @@ def claim_04_fig4_roll_moves_out(sw: _Sweep) -> Claim | None:
           + ", ".join(f"σ = {_sig(s)}: {db:.0f}° / {da:.0f}°" for s, db, da, *_ in rows)
           + ". Largest roll: " + ", ".join(f"σ = {_sig(s)}: {_deg(zm)} at (α, β) = ({am:g}°, {bm:g}°)"
                                            for s, _, _, am, bm, zm, _ in rows) + ".")
+    moves = {"β (towards β = 0°/360°, rear in phase with the front)": d_beta,
+             "α (towards α = 0°/360°, left in phase with right)": d_alpha}
+    out = [k for k, d in moves.items() if d > 10]
+    level = rows[-1][5] / rows[0][5] - 1
     return Claim(4, "4", "The bar shifts the regions of higher roll from the centre to the "
                  "extremities.", verdict, ev,
-                 "The high-roll regions move out in β (towards β = 0°/360°, rear in phase "
-                 "with the front) but stay centred at α ≈ 180° (left and right in "
-                 "opposition), and their level falls.")
+                 ("The high-roll regions move out in " + " and in ".join(out) if out else
+                  "The high-roll regions do not move out (by more than 10°)")
+                 + f"; at σ = {_sig(rows[-1][0])} against σ = 0 their mean distance from the "
+                 f"centre changes by {d_beta:+.0f}° in β and {d_alpha:+.0f}° in α, and the "
+                 f"largest roll by {_chg(level)}.")
 
 
 def claim_05_fig4_small_roll_grows(sw: _Sweep) -> Claim | None:
@@ -210,15 +224,21 @@ def claim_07_fig6_wheels_alike(sw: _Sweep) -> Claim | None:
         return None
     z0 = _wheels_at_sigma0(sw)
     # left-right mirror: fl(alpha, beta) = fr(-alpha, beta) up to the transient
-    a_full, b_full, zl = R.map("z_u_max_fl", 0.0)
-    _, _, zr = R.map("z_u_max_fr", 0.0)
-    mirror = float(np.max(np.abs(zl - zr[:, ::-1]) / zl)) if np.allclose(a_full, 360 - a_full[::-1]) else math.nan
+    a_full, b_full, _ = R.map("z_u_max_fl", 0.0)
+    mirror = [abs(R.get("z_u_max_fl", 0.0, a, b) / R.get("z_u_max_fr", 0.0, 360.0 - a, b) - 1)
+              for a in a_full for b in b_full]
+    mirror = float(np.nanmax(mirror)) if np.isfinite(mirror).any() else math.nan
+    means = [float(z0[w].mean()) for w in wheels]
+    alike = max(means) / min(means) - 1
     rng = ", ".join(f"{c}: {_mm(z0[w].min())}..{_mm(z0[w].max())} (mean {_mm(z0[w].mean())})"
                     for c, w in zip(CORNERS, wheels))
-    return Claim(7, "6", "Without bar (σ = 0) the four wheels behave similarly.", HOLDS,
-                 f"σ = 0, max |Z_u| per wheel: {rng}. The right-wheel maps are the left-wheel "
-                 f"maps mirrored in α (α → 360° − α), to within {_pct(mirror)} (the run has "
-                 f"not fully settled at 20 s; see the settling check).",
+    why = ("the flying wheels are chaotic: README, tire contact" if S.tire_contact(R) == 1
+           else "the run has not fully settled at 20 s; see the settling check")
+    return Claim(7, "6", "Without bar (σ = 0) the four wheels behave similarly.",
+                 HOLDS if alike < 0.1 else FAILS,
+                 f"σ = 0, max |Z_u| per wheel: {rng}; the means differ by {_pct(alike)} at "
+                 f"most. The right-wheel maps are the left-wheel maps mirrored in α (α → 360° "
+                 f"− α), to within {_pct(mirror)} ({why}).",
                  "The mirror relation is the left-right symmetry of the car: swapping left "
                  "and right and shifting time by α maps the road (α, β) onto (−α, β).")
 
@@ -238,7 +258,8 @@ def claim_08_fig6_centre_large(sw: _Sweep) -> Claim | None:
                  "σ = 0: the mean of max |Z_u| over |α − 180°|, |β − 180°| ≤ 30° is larger "
                  "than this share of its map's cells: "
                  + ", ".join(f"{c} {_pct(r)}" for c, r in zip(CORNERS, ranks))
-                 + " (a middling level); the largest wheel displacements are at (α, β) = "
+                 + (" (a middling level)" if max(ranks) < 0.75 else "")
+                 + "; the largest wheel displacements are at (α, β) = "
                  + ", ".join(peaks) + ".")
 
 
@@ -284,12 +305,15 @@ def claim_11_fig9_low_regions_grow(sw: _Sweep) -> Claim | None:
     z0 = _wheels_at_sigma0(sw)
     level = float(min(z0[w].min() for w in wheels))
     share = {s: float(np.mean(np.stack([M.z(w, s) for w in wheels]) < level)) for s in [0.0] + SIG}
+    front = float(np.mean(np.stack([M.z(w, 2.0) for w in wheels[:2]]) < level))
+    rear = float(np.mean(np.stack([M.z(w, 2.0) for w in wheels[2:]]) < level))
     ok = share[2.0] > max(share[0.0], share[1.0], share[1.5])
     return Claim(11, "9", "With σ = 200 % the low-displacement regions of the wheels grow "
                  "relative to figs. 6-8.", HOLDS if ok else FAILS,
                  f"Share of wheel-map cells (4 wheels) below {_mm(level)} (the smallest value "
                  "anywhere at σ = 0): " + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in share.items())
-                 + " (all of it on the front wheels; the rear maps change little).")
+                 + f" (at σ = 200 %: {_pct(front)} of the front wheels' cells, {_pct(rear)} of "
+                 "the rear's).")
 
 
 def claim_12_fig9_antagonistic(sw: _Sweep) -> Claim | None:
@@ -313,7 +337,7 @@ def claim_12_fig9_antagonistic(sw: _Sweep) -> Claim | None:
                  "other in its bottom quartile "
                  + ", ".join(f"σ = {_sig(s)}: {_pct(v)}" for s, v in anti.items()) + ".",
                  "The bar couples the two front wheels (its moment acts on Z_u,fl − Z_u,fr), "
-                 "so it makes them move more alike, not less.")
+                 "so it makes them move more alike, not less." if corr[2.0] > corr[0.0] else "")
 
 
 def claim_13_fig10_symmetric(sw: _Sweep) -> Claim | None:
@@ -367,9 +391,26 @@ def claim_15_fig11_comfort(sw: _Sweep) -> Claim | None:
                  + "; ".join(f"σ = {_sig(s)}: mean {_chg(c['mean_change'])}, median cell "
                              f"{_chg(c['median_ratio'] - 1)}, lower at {_pct(c['frac_lower'])} of the cells"
                              for s, c in cs.items())
-                 + f". The worst cell stays {cs[2.0]['max']:.2f} m/s² for every σ "
-                 "(α = 0, β = 0: all wheels in phase, bar idle).",
-                 "A small reduction in the mean, none at the worst case.")
+                 + ". " + _worst_cells(M, "a_z_s_rms", "m/s²"),
+                 f"The mean changes by {_chg(min(c['mean_change'] for c in cs.values()))} to "
+                 f"{_chg(max(c['mean_change'] for c in cs.values()))}, the worst cell by "
+                 f"{_chg(min(c['max'] / c['max0'] - 1 for c in cs.values()))} to "
+                 f"{_chg(max(c['max'] / c['max0'] - 1 for c in cs.values()))}.")
+
+
+def _worst_cells(M, stat, unit) -> str:
+    """Where the largest value of a map is, per sigma; one sentence."""
+    cells = {}
+    for s in [0.0] + SIG:
+        a, b, z = M(stat, s)
+        i, j = np.unravel_index(int(np.argmax(z)), z.shape)
+        cells[s] = (float(z.max()), float(a[j]), float(b[i]))
+    v0, a0, b0 = cells[0.0]
+    if all(abs(v - v0) <= 1e-9 * v0 and (a, b) == (a0, b0) for v, a, b in cells.values()):
+        return (f"The worst cell stays {v0:.2f} {unit} for every σ, at (α, β) = ({a0:g}°, {b0:g}°)"
+                + (" (the same road left and right: the bar idle)" if a0 % 360 == 0 else "") + ".")
+    return ("The worst cell: " + ", ".join(f"σ = {_sig(s)}: {v:.2f} {unit} at ({a:g}°, {b:g}°)"
+                                           for s, (v, a, b) in cells.items()) + ".")
 
 
 def claim_16_fig11_regions_agree(sw: _Sweep) -> Claim | None:
@@ -415,9 +456,10 @@ def claim_17_stability(sw: _Sweep) -> Claim | None:
                  + (". No run diverged" if not R.failed else
                     f". {len(R.failed)} run{'s' if len(R.failed) > 1 else ''} failed in the FMU "
                     "(listed above)") + ". Nothing changes at α = 0.",
-                 f"The median roll falls by {_pct(1 - max(med.values()))} or more; the worst heave "
-                 f"falls by {_pct(1 - zs[1.0] / zs[0.0])} (σ = 100 %) to {_pct(1 - zs[2.0] / zs[0.0])} "
-                 f"(σ = 200 %) but the mean heave only by {_pct(-zmean[1.0])} to {_pct(-zmean[2.0])}"
+                 f"Against σ = 0 the median roll changes by {_chg(min(med.values()) - 1)} to "
+                 f"{_chg(max(med.values()) - 1)}, the worst heave by {_chg(zs[1.0] / zs[0.0] - 1)} "
+                 f"(σ = 100 %) to {_chg(zs[2.0] / zs[0.0] - 1)} (σ = 200 %), the mean heave by "
+                 f"{_chg(zmean[1.0])} to {_chg(zmean[2.0])}"
                  + (f"; the mean pitch is higher than without bar at σ = "
                     f"{', '.join(_sig(s) for s in th_up)}" if th_up else "")
                  + " (table of means below).")
@@ -432,8 +474,10 @@ def claim_18_energy_to_wheels(sw: _Sweep) -> Claim | None:
     up = max(c["mean_change"] for c in cf)
     return Claim(18, "concl.", "The bar transfers energy to the wheels.",
                  HOLDS if up > 0 else FAILS,
-                 "If it did, the wheels would move more; instead at σ = 100 % the mean max "
-                 "|Z_u| changes by " + ", ".join(f"{c} {_chg(x['mean_change'])}" for c, x in zip(CORNERS, cf))
+                 "If it did, the wheels would move more; "
+                 + ("instead " if up <= 0 else "")
+                 + "at σ = 100 % the mean max |Z_u| changes by "
+                 + ", ".join(f"{c} {_chg(x['mean_change'])}" for c, x in zip(CORNERS, cf))
                  + " against σ = 0.",
                  "The wheel displacement is the only wheel quantity in the statistics; "
                  "no energy flow was computed.")
