@@ -251,7 +251,6 @@ def modes_section(m: dict, fmu_sha256: str):
         same = [k for k in range(len(base["f"]))
                 if all(abs(rows[s]["f"][k] - base["f"][k]) <= 1e-9 * base["f"][k]
                        and rows[s]["dof"][k] == base["dof"][k] for s in ss)]
-        moved = [k for k in range(len(base["f"])) if k not in same]
         L.append("The bar acts on roll: the roll mode is at "
                  + ", ".join(f"{roll[s][0]:.2f} Hz (ζ = {roll[s][1]:.3f})" for s in ss)
                  + " for σ = " + ", ".join(sig(s) for s in ss)
