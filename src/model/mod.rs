@@ -257,13 +257,6 @@ impl Car {
         })
     }
 
-    /// Suspension deflection u_j of one corner (MODEL.md §1).
-    #[inline]
-    pub fn deflection(&self, x: &[f64; NX], j: usize) -> f64 {
-        let (s_th, s_ph) = (sin_cos(x[THETA]).0, sin_cos(x[PHI]).0);
-        x[Z_S] + self.lambda[j] * s_th + self.rho_half_s[j] * s_ph - x[Z_U + j]
-    }
-
     /// The weights of the body rates in u-dot_j at the angles whose cosines
     /// are given (MODEL.md §1): u-dot_j = Z_s' + w_j0 theta' + w_j1 phi' - Z_u,j'
     /// with w_j = (lambda_j cos theta, rho_j s/2 cos phi). Linear in the

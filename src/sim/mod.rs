@@ -454,7 +454,7 @@ impl<const N: usize> Run<N> {
             .is_some_and(|e| e.next_edge() <= brk);
         if edge && self.stats.open {
             // the tire extensions on the road before the edge
-            self.note_edge_extension();
+            self.note_tire_extension();
         }
         if let Some(e) = &mut self.road.edges {
             if e.next_edge() <= brk {
@@ -469,7 +469,7 @@ impl<const N: usize> Run<N> {
                 self.reversals.kink = KinkGrowth::NONE;
                 self.road.pending = true;
                 if self.stats.open {
-                    self.note_edge_extension();
+                    self.note_tire_extension();
                 }
                 // the wheels on the new road: a touchdown at the edge
                 self.tires = Indicators::of(&self.lift_now());

@@ -132,11 +132,12 @@ impl<const N: usize> Run<N> {
         du
     }
 
-    /// Where the next step of proposed size `h` (not past `limit`) should
-    /// end: the time to aim at, `true` if that is the kink itself (see the
-    /// module doc), and the corners already on a reversal.
-    pub(super) fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
-        let mut now = [false; 4];
+    /// The last step's dense output continued for the next step of proposed
+    /// size `h`, not past `limit`, to predict state events ahead (damper
+    /// reversals, tire lift-off): none when the right-hand side has changed
+    /// since that step (an edge, new inputs, a restart) or nothing is left
+    /// before the limit.
+    pub(super) fn extrapolation(&self, h: f64, limit: f64) -> Option<Extrapolation> {
         let (t_old, h_old) = self.stepper.last_step();
         let t = self.stepper.t();
         let reach = (h * SEARCH_AHEAD).min(limit - t);
@@ -145,8 +146,29 @@ impl<const N: usize> Run<N> {
             || reach <= 0.0
             || ((t - t_old) / h_old - 1.0).abs() > 1e-9
         {
-            return (None, now);
+            return None;
         }
+        Some(Extrapolation {
+            t_old,
+            h_old,
+            t,
+            reach,
+            // an extrapolation much beyond the step says little
+            s_end: 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION),
+            // closer than a sliver of the next step: on it already
+            sliver: sliver(h, t),
+        })
+    }
+
+    /// Where the next step of proposed size `h` (not past `limit`) should
+    /// end: the time to aim at, `true` if that is the kink itself (see the
+    /// module doc), and the corners already on a reversal.
+    pub(super) fn predict_reversal(&self, h: f64, limit: f64) -> (Option<(f64, bool)>, [bool; 4]) {
+        let mut now = [false; 4];
+        let Some(ex) = self.extrapolation(h, limit) else {
+            return (None, now);
+        };
+        let (t, h_old, s_end) = (ex.t, ex.h_old, ex.s_end);
         // u-dot_j of the dense output as one quartic in s per corner, with
         // the cosines of the current angles (they hardly change over a step)
         let x = self.stepper.y();
@@ -158,10 +180,6 @@ impl<const N: usize> Run<N> {
             self.stepper.dense_poly(PHI + VEL),
         );
         let tol = self.tol();
-        // closer than a sliver of the next step: on it already
-        let sliver = sliver(h, t);
-        // an extrapolation much beyond the step says little
-        let s_end = 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION);
         // the four corners side by side, coefficient k of corner j at
         // c[k][j] (so that the loops vectorise), then each corner's value
         // and slope at the step's end and value at the end of the
@@ -179,14 +197,6 @@ impl<const N: usize> Run<N> {
             (du_1[j], slope_1[j]) = quartic(&cj, 1.0);
             du_end[j] = quartic(&cj, s_end).0;
         }
-        let ex = Extrapolation {
-            t_old,
-            h_old,
-            t,
-            reach,
-            s_end,
-            sliver,
-        };
         let mut best: Option<(f64, bool)> = None;
         for j in 0..4 {
             if self.reversals.du.skip[j] {

@@ -8,8 +8,7 @@
 //! A touchdown caused by a road edge happens at the edge: the signs are
 //! read again on the new road.
 
-use super::events::{Ahead, Extrapolation};
-use super::reversal::{MAX_EXTRAPOLATION, SEARCH_AHEAD};
+use super::events::Ahead;
 use super::*;
 
 impl<const N: usize> Run<N> {
@@ -44,24 +43,10 @@ impl<const N: usize> Run<N> {
     /// already (within round-off ahead).
     pub(super) fn predict_lift(&self, h: f64, limit: f64) -> (Option<f64>, [bool; 4]) {
         let mut now = [false; 4];
-        let (t_old, h_old) = self.stepper.last_step();
-        let t = self.stepper.t();
-        let reach = (h * SEARCH_AHEAD).min(limit - t);
-        if self.stepper.derivative().is_none()
-            || h_old <= 0.0
-            || reach <= 0.0
-            || ((t - t_old) / h_old - 1.0).abs() > 1e-9
-        {
+        let Some(ex) = self.extrapolation(h, limit) else {
             return (None, now);
-        }
-        let ex = Extrapolation {
-            t_old,
-            h_old,
-            t,
-            reach,
-            s_end: 1.0 + (reach / h_old).min(MAX_EXTRAPOLATION),
-            sliver: sliver(h, t),
         };
+        let t = ex.t;
         let mut best: Option<f64> = None;
         for (j, on) in now.iter_mut().enumerate() {
             if self.tires.skip[j] {

@@ -113,22 +113,12 @@ impl<const N: usize> Run<N> {
             || (self.road.edges.is_none() && self.inputs.road.iter().any(|r| r.slope != 0.0))
     }
 
-    /// The tire extensions at the solver's state on the road it uses now
-    /// count: at the ends of a smooth stretch (a road edge, new inputs,
-    /// before and after), where v_j can be largest without turning.
-    pub(super) fn note_tire_extension(&mut self) {
-        let (y, road) = (*self.stepper.y(), self.solver_road());
-        for j in 0..4 {
-            let v = &mut self.stats.wheels.v_max[j];
-            *v = v.max(y[Z_U + j] - road[j]);
-        }
-    }
-
-    /// [`Run::note_tire_extension`] at a road edge at the solver's time,
-    /// on the road before it (`after` false) or after it: they count once
-    /// the statistics reach the edge, which the current time may not have
+    /// The tire extensions at the solver's state on the road it uses now,
+    /// at the end of a smooth stretch (a road edge, new inputs; before and
+    /// after), where v_j can be largest without turning. They count once
+    /// the statistics reach that time, which the current time may not have
     /// (the solver steps past communication points).
-    pub(super) fn note_edge_extension(&mut self) {
+    pub(super) fn note_tire_extension(&mut self) {
         let (y, road) = (*self.stepper.y(), self.solver_road());
         let w = &mut self.stats.wheels;
         w.edge_t = self.stepper.t();
@@ -242,7 +232,7 @@ impl<const N: usize> Run<N> {
             for i in [Z_S, PHI, THETA, Z_U + j] {
                 x[i] = ode.dense_at_s(i, s);
             }
-            w.defl_max[j] = w.defl_max[j].max(self.car.deflection(&x, j).abs());
+            w.defl_max[j] = w.defl_max[j].max(self.car.deflections(&x)[j].abs());
         }
     }
 
@@ -251,7 +241,7 @@ impl<const N: usize> Run<N> {
     pub(super) fn track_wheels_rk4(&mut self, h: f64) {
         let y = *self.stepper.y();
         let road = self.solver_road();
-        let x: &[f64; NX] = y[..NX].try_into().unwrap();
+        let u = self.car.deflections(y[..NX].try_into().unwrap());
         let w = &mut self.stats.wheels;
         for j in 0..4 {
             let v = y[Z_U + j] - road[j];
@@ -260,7 +250,7 @@ impl<const N: usize> Run<N> {
                 w.airborne[j] += h;
             }
             if rides(N) {
-                w.defl_max[j] = w.defl_max[j].max(self.car.deflection(x, j).abs());
+                w.defl_max[j] = w.defl_max[j].max(u[j].abs());
             }
         }
     }
