@@ -215,9 +215,9 @@ fn main() {
 /// that records outputs does (each read after a step computes the outputs
 /// once).
 fn fmu_time(reps: usize) {
-    use fmi2_export::instance::Instance;
-    use fmi2_export::log::{CallbackFunctions, Logger};
-    use fmi2_export::VarType;
+    use fmi_export::instance::Instance;
+    use fmi_export::log::{CallbackFunctions, Logger};
+    use fmi_export::VarType;
     let silent = CallbackFunctions::none();
     // the positions: the first 7 states
     let positions: Vec<u32> = fullcar::fmi::STATE_NAMES[..7]

@@ -54,7 +54,7 @@ fn run() -> Result<(), String> {
             Access::CalculatedAtStart(get) => {
                 let x = get(&at_start);
                 Some(match v.ty {
-                    fmi2_export::VarType::Integer => format!("{} = {x}", v.name),
+                    fmi_export::VarType::Integer => format!("{} = {x}", v.name),
                     _ => format!("{} = {x:.6}", v.name),
                 })
             }

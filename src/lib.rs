@@ -12,7 +12,7 @@
 //! - [`sim`]: a run: model + road + solver + events + statistics (no FMI);
 //! - [`fmi`]: the variable table behind modelDescription.xml and get/set,
 //!   the output snapshot, and the run as a model of the FMI glue crate
-//!   `fmi2_export` (state machine, get/set, FMU state, C ABI; no springs),
+//!   `fmi_export` (state machine, get/set, FMU state, C ABI; no springs),
 //!   with the C exports.
 
 pub use sim_base::blob;

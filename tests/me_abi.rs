@@ -6,7 +6,7 @@
 //! instance refuses, each with its message; FMU states of an ME instance;
 //! instances on threads; and random call sequences, which must never crash
 //! and never leave an instance unusable. The glue's own call-order table of
-//! every ME phase is in crates/fmi2_export/tests/me_mock.rs.
+//! every ME phase is in crates/fmi_export/tests/me_mock.rs.
 //!
 //! Run: `cargo test --release --test me_abi`.
 

@@ -42,7 +42,7 @@ fn units() -> Vec<Unit> {
 
 /// The interface of FullCar.fmu, generated from [`super::VARS`].
 pub fn model_description() -> Fmu {
-    fmi2_export::describe_exchange::<Sim>(
+    fmi_export::describe_exchange::<Sim>(
         "FullCar",
         "Nonlinear 7-DOF full-car model with a front stabilizer bar (14 states), \
          with its own adaptive Dormand-Prince 5(4) solver (co-simulation) or \

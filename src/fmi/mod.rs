@@ -1,4 +1,4 @@
-//! FullCar as a model of the FMI glue ([`fmi2_export`]): the run ([`Sim`])
+//! FullCar as a model of the FMI glue ([`fmi_export`]): the run ([`Sim`])
 //! behind the variable table ([`VARS`]), with the output snapshot and the
 //! modelDescription.xml generated from the table. This layer is all the
 //! FMI glue sees of the car, and all the car sees of FMI.
@@ -13,7 +13,7 @@ pub use snapshot::{Derived, Snapshot};
 pub use table::{by_name, check_ranges, set_parameter, vr, Access, Var, STATE_NAMES, VARS};
 
 use crate::sim::{Config, Inputs, Sim, SimError, N_INDICATORS, N_STATES};
-use fmi2_export::{EventUpdate, Exchange, Interface, Model};
+use fmi_export::{EventUpdate, Exchange, Interface, Model};
 use sim_base::blob::{BlobError, Reader, Writer};
 use sim_base::{ParamError, Ramp};
 use std::sync::OnceLock;
@@ -200,4 +200,4 @@ impl Exchange for Sim {
     }
 }
 
-fmi2_export::export_fmi2_me!(Sim);
+fmi_export::export_fmi2_me!(Sim);

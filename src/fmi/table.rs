@@ -10,9 +10,9 @@ use crate::sim::{Config, Method, RoadMode, N_MAX, X0_NAMES};
 use std::sync::LazyLock;
 
 /// A row of FullCar's table (the glue's row type for this model).
-pub type Var = fmi2_export::Var<Config, Snapshot>;
+pub type Var = fmi_export::Var<Config, Snapshot>;
 /// How the glue reaches a FullCar variable.
-pub type Access = fmi2_export::Access<Config, Snapshot>;
+pub type Access = fmi_export::Access<Config, Snapshot>;
 
 /// State names in state order (positions then velocities).
 pub const STATE_NAMES: [&str; NX] = [
@@ -21,17 +21,17 @@ pub const STATE_NAMES: [&str; NX] = [
 ];
 
 macro_rules! param {
-    ($($t:tt)+) => { fmi2_export::real_param!(Config, $($t)+) };
+    ($($t:tt)+) => { fmi_export::real_param!(Config, $($t)+) };
 }
 
 /// An Integer parameter that selects an enumeration.
 macro_rules! enum_param {
-    ($($t:tt)+) => { fmi2_export::enum_param!(Config, $($t)+) };
+    ($($t:tt)+) => { fmi_export::enum_param!(Config, $($t)+) };
 }
 
 /// A Boolean parameter.
 macro_rules! flag_param {
-    ($($t:tt)+) => { fmi2_export::flag_param!(Config, $($t)+) };
+    ($($t:tt)+) => { fmi_export::flag_param!(Config, $($t)+) };
 }
 
 macro_rules! output {
@@ -502,7 +502,7 @@ const X0_ACCESS: [Access; NX] = x0_access!(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
 
 /// Value reference of a variable by name (for tests and tools).
 pub fn vr(name: &str) -> Option<u32> {
-    fmi2_export::vars::vr_of(&VARS, name)
+    fmi_export::vars::vr_of(&VARS, name)
 }
 
 /// A table row by name.
@@ -530,5 +530,5 @@ pub fn set_parameter(cfg: &mut Config, name: &str, value: f64) -> Result<(), Str
 
 /// Every parameter within the min/max its row declares.
 pub fn check_ranges(cfg: &Config) -> Result<(), crate::model::ParamError> {
-    fmi2_export::vars::check_ranges(&VARS, cfg)
+    fmi_export::vars::check_ranges(&VARS, cfg)
 }

@@ -1,4 +1,4 @@
-//! The Road FMU's face to the FMI glue ([`fmi2_export`]): its variable
+//! The Road FMU's face to the FMI glue ([`fmi_export`]): its variable
 //! table (value reference = row index; it also writes modelDescription.xml)
 //! and the [`Model`] adapter. The road itself ([`crate::Road`]) knows
 //! nothing of FMI; the cdylib crate `road_fmu` exports this model.
@@ -16,8 +16,8 @@
 //! and need none.
 
 use crate::{BumpSide, Kind, Road, RoadParams, MAX_HARMONICS};
-use fmi2_export::blob::{BlobError, Reader, Writer};
-use fmi2_export::{
+use fmi_export::blob::{BlobError, Reader, Writer};
+use fmi_export::{
     int_param, real_param, EventUpdate, Exchange, Interface, Model, ParamError, Var, VarType,
 };
 use model_description::{DefaultExperiment, Fmu, Unit};
@@ -116,7 +116,7 @@ pub static VARS: LazyLock<Vec<Row>> = LazyLock::new(|| {
 
 /// The interface of Road.fmu, generated from [`VARS`].
 pub fn model_description() -> Fmu {
-    fmi2_export::describe_exchange::<RoadFmu>(
+    fmi_export::describe_exchange::<RoadFmu>(
         "Road",
         "Road profile under the four wheels of a car: the square wave of paper Eq. 10, \
          a 1-cos bump, or a seeded ISO 8608 random road, with the wheelbase delay",
@@ -139,7 +139,7 @@ pub fn model_description() -> Fmu {
 
 /// Value reference of a Road variable by name.
 pub fn vr(name: &str) -> Option<u32> {
-    fmi2_export::vars::vr_of(&VARS, name)
+    fmi_export::vars::vr_of(&VARS, name)
 }
 
 /// A Road run: the parameters, the road built from them at start, the time.
@@ -205,7 +205,7 @@ impl Model for RoadFmu {
         self.t
     }
 
-    fn set_inputs(&mut self, _inputs: &[fmi2_export::Ramp]) {}
+    fn set_inputs(&mut self, _inputs: &[fmi_export::Ramp]) {}
 
     fn advance(&mut self, t_end: f64) -> Result<(), Self::Error> {
         self.t = t_end;

@@ -1,7 +1,7 @@
 //! Road.fmu as Model Exchange through its C ABI: the library `cargo test`
 //! builds (`libroad_fmu.so` next to this test) loaded with dlopen, every
 //! function resolved with dlsym, driven as a master would. The glue's ME
-//! logic is tested on a mock model in `crates/fmi2_export/tests/me_mock.rs`;
+//! logic is tested on a mock model in `crates/fmi_export/tests/me_mock.rs`;
 //! this is the exported library: symbols, the square wave's edges as
 //! exact time events, nx = ni = 0, and the call-order table of every ME
 //! phase against the standard's masks.

@@ -199,7 +199,7 @@ pub fn describe_exchange<M: Exchange>(
 }
 
 /// Exports the FMI 2.0 common and co-simulation C functions for one model
-/// type: `fmi2_export::export_fmi2!(MyModel);` once, in the cdylib crate.
+/// type: `fmi_export::export_fmi2!(MyModel);` once, in the cdylib crate.
 /// Each export forwards to the generic function of [`ffi`] of that name.
 /// fmi2Instantiate refuses fmi2ModelExchange; a model that implements
 /// [`Exchange`] uses [`export_fmi2_me!`] instead.
@@ -212,7 +212,7 @@ macro_rules! export_fmi2 {
 
 /// Exports every FMI 2.0 C function, common, co-simulation and model
 /// exchange, for a model that implements [`Exchange`]:
-/// `fmi2_export::export_fmi2_me!(MyModel);` once, in the cdylib crate,
+/// `fmi_export::export_fmi2_me!(MyModel);` once, in the cdylib crate,
 /// instead of [`export_fmi2!`]. fmi2Instantiate then makes either kind of
 /// instance; each function refuses the other kind's instances.
 #[macro_export]

@@ -6,8 +6,8 @@
 
 mod me_mock_model;
 
-use fmi2_export::ffi::{self, me, FmuState};
-use fmi2_export::phase::{allowed, Phase};
+use fmi_export::ffi::{self, me, FmuState};
+use fmi_export::phase::{allowed, Phase};
 use me_mock_model::*;
 use std::ffi::c_int;
 
@@ -29,8 +29,8 @@ fn the_table_declares_the_state_and_its_derivative() {
     );
     // InitialUnknowns: the output y, the state x and its derivative
     assert_eq!(md().initial_unknown_indices(), vec![5, 6, 7]);
-    assert!(fmi2_export::vars::check_states(&VARS, 1).is_ok());
-    assert!(fmi2_export::vars::check_states(&VARS, 2)
+    assert!(fmi_export::vars::check_states(&VARS, 1).is_ok());
+    assert!(fmi_export::vars::check_states(&VARS, 2)
         .unwrap_err()
         .contains("1 derivative rows"));
 }

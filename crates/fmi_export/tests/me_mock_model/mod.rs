@@ -3,10 +3,10 @@
 //! and the calls of the generic C functions of `ffi` and `ffi::me`.
 #![allow(dead_code)]
 
-use fmi2_export::blob::{BlobError, Reader, Writer};
-use fmi2_export::ffi::{self, me, Component, FmuState};
-use fmi2_export::log::CallbackFunctions;
-use fmi2_export::{EventUpdate, Exchange, Interface, Model, ParamError, Ramp, Var};
+use fmi_export::blob::{BlobError, Reader, Writer};
+use fmi_export::ffi::{self, me, Component, FmuState};
+use fmi_export::log::CallbackFunctions;
+use fmi_export::{EventUpdate, Exchange, Interface, Model, ParamError, Ramp, Var};
 use model_description::{DefaultExperiment, Fmu, Unit};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{LazyLock, Mutex, OnceLock};
@@ -54,7 +54,7 @@ pub static VARS: LazyLock<Vec<Row>> = LazyLock::new(|| {
 });
 
 pub fn md() -> Fmu {
-    fmi2_export::describe_exchange::<Mock>(
+    fmi_export::describe_exchange::<Mock>(
         "Mock",
         "x' = -k x + u",
         vec![Unit::si("s", 0, 0, 1, 0)],
@@ -239,7 +239,7 @@ pub fn callbacks() -> CallbackFunctions {
     let mut cb = CallbackFunctions::none();
     // SAFETY: see `record`; both are extern "C" function pointers.
     cb.logger =
-        Some(unsafe { std::mem::transmute::<FixedLogger, fmi2_export::log::LoggerFn>(record) });
+        Some(unsafe { std::mem::transmute::<FixedLogger, fmi_export::log::LoggerFn>(record) });
     cb
 }
 

@@ -6,10 +6,10 @@
 //! their derivatives, output derivatives, the communication-point rules,
 //! FMU-state copies and the serialized format.
 
-use fmi2_export::blob::{BlobError, Reader, Writer};
-use fmi2_export::instance::{Core, FmiError, Instance, Kind, Phase};
-use fmi2_export::log::{CallbackFunctions, Logger};
-use fmi2_export::{real_param, Interface, Model, ParamError, Ramp, Var, VarType};
+use fmi_export::blob::{BlobError, Reader, Writer};
+use fmi_export::instance::{Core, FmiError, Instance, Kind, Phase};
+use fmi_export::log::{CallbackFunctions, Logger};
+use fmi_export::{real_param, Interface, Model, ParamError, Ramp, Var, VarType};
 use std::sync::LazyLock;
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -173,7 +173,7 @@ impl Model for Osc {
 }
 
 fn vr(name: &str) -> u32 {
-    fmi2_export::vars::vr_of(&VARS, name).unwrap()
+    fmi_export::vars::vr_of(&VARS, name).unwrap()
 }
 
 fn instance() -> Instance<Osc> {
@@ -238,7 +238,7 @@ fn sets_are_all_or_nothing_and_range_checked() {
 fn get_param(i: &mut Instance<Osc>, name: &str) -> f64 {
     // parameters are readable from initialization mode on; read the config directly before
     match VARS[vr(name) as usize].access {
-        fmi2_export::Access::Param { get, .. } => get(i.core.model.config()),
+        fmi_export::Access::Param { get, .. } => get(i.core.model.config()),
         _ => unreachable!(),
     }
 }
