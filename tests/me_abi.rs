@@ -194,6 +194,16 @@ fn a_run_through_the_c_functions_is_the_native_run_to_the_bit() {
         let (s, z) = fmu.get_event_indicators(N_INDICATORS);
         ok(&fmu, s, "fmi2GetEventIndicators");
         assert_eq!(bits(&z), bits(&m.event_indicators()), "{what}: indicators");
+        // the indicator rows (FMI 3.0's <EventIndicator> variables) read the same values
+        let rows: Vec<u32> = fullcar::fmi::VARS
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.event_indicator)
+            .map(|(i, _)| i as u32)
+            .collect();
+        let (s, zr) = fmu.get_real(&rows);
+        ok(&fmu, s, "fmi2GetReal");
+        assert_eq!(bits(&zr), bits(&z), "{what}: indicator rows");
     }
 }
 

@@ -70,6 +70,9 @@ pub struct Variable {
     /// continuous only; the derivatives in table order are the state vector
     /// of Model Exchange.
     pub derivative: Option<usize>,
+    /// An event indicator of Model Exchange (FMI 3.0 lists these in
+    /// ModelStructure `<EventIndicator>`; FMI 2.0 only counts them).
+    pub event_indicator: bool,
 }
 
 /// Exponents of the SI base units, with factor and offset (FMI 2.0 BaseUnit).

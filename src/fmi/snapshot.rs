@@ -3,7 +3,7 @@
 
 use crate::model::{Car, NX, PHI, THETA, VEL, Z_S};
 use crate::modes::Modes;
-use crate::sim::{derivatives, Sim, Stats, Switches, N_STATES};
+use crate::sim::{derivatives, indicators, Sim, Stats, Switches, N_INDICATORS, N_STATES};
 use crate::solver::Counters;
 use std::cell::OnceCell;
 use std::sync::Arc;
@@ -110,6 +110,15 @@ impl Snapshot {
             Some(car) => derivatives(car, self.on, &self.state(), &self.road, &self.f_act),
             None => [0.0; N_STATES],
         })
+    }
+
+    /// The model-exchange event indicators at the snapshot's state (the
+    /// run's own function, so both kinds of instance read the same values).
+    pub fn indicators(&self) -> [f64; N_INDICATORS] {
+        match &self.car {
+            Some(car) => indicators(car, &self.x, &self.road),
+            None => [0.0; N_INDICATORS],
+        }
     }
 
     /// Forces and accelerations at the snapshot's state (computed once).

@@ -71,6 +71,13 @@ macro_rules! wheel_acc_rows {
     };
 }
 
+/// The event indicators, in the run's order (`sim::indicators`).
+macro_rules! indicator_rows {
+    ($($k:literal => $name:literal, $unit:literal, $desc:literal;)*) => {
+        [$(Var::indicator($name, $unit, $desc, |o: &Snapshot| o.indicators()[$k]),)*]
+    };
+}
+
 /// The rows, to be appended to the table.
 pub fn rows() -> Vec<Var> {
     let wheels = wheel_acc_rows!(
@@ -95,10 +102,21 @@ pub fn rows() -> Vec<Var> {
         12 => "int_f_tire2_rl", "der(int_f_tire2_rl)", "int F_t^2 dt over [stats_t_start, t], corner rl";
         13 => "int_f_tire2_rr", "der(int_f_tire2_rr)", "int F_t^2 dt over [stats_t_start, t], corner rr";
     );
+    let indicators = indicator_rows!(
+        0 => "ind_du_fl", "m/s", "Event indicator: deflection rate du_fl/dt, 0 at a damper reversal (Model Exchange)";
+        1 => "ind_du_fr", "m/s", "Event indicator: deflection rate du_fr/dt";
+        2 => "ind_du_rl", "m/s", "Event indicator: deflection rate du_rl/dt";
+        3 => "ind_du_rr", "m/s", "Event indicator: deflection rate du_rr/dt";
+        4 => "ind_lift_fl", "N", "Event indicator: k_tire v_fl - L0_fl, 0 at lift-off and touchdown with tire_contact = 1 (1 with the linear tire; MODEL.md 11)";
+        5 => "ind_lift_fr", "N", "Event indicator: k_tire v_fr - L0_fr";
+        6 => "ind_lift_rl", "N", "Event indicator: k_tire v_rl - L0_rl";
+        7 => "ind_lift_rr", "N", "Event indicator: k_tire v_rr - L0_rr";
+    );
     let mut v = Vec::new();
     v.extend(states);
     v.extend(wheels);
     v.extend(derivatives);
+    v.extend(indicators);
     v
 }
 

@@ -17,6 +17,21 @@ pub const N_STATES: usize = NY_RIDE;
 /// (lift-off and touchdown with the unilateral tire; 1 with the linear one).
 pub const N_INDICATORS: usize = 8;
 
+/// The event indicators at the car's state `x` on road heights `road`:
+/// u-dot_j, then the lift indicators k_tire v_j - L0_j (1 with the linear
+/// tire, which never lifts off). The run and the output snapshot both use it.
+pub fn indicators(car: &Car, x: &[f64; NX], road: &[f64; 4]) -> [f64; N_INDICATORS] {
+    let du = car.kinematics(x).du;
+    std::array::from_fn(|i| match i {
+        0..4 => du[i],
+        _ if car.unilateral() => {
+            let j = i - 4;
+            car.lift_indicator(j, x[Z_U + j] - road[j])
+        }
+        _ => 1.0,
+    })
+}
+
 /// A run whose states a master integrates.
 #[derive(Debug, Clone)]
 pub struct ExchangeRun {
@@ -196,16 +211,7 @@ impl ExchangeRun {
     /// u-dot_j, then the lift indicators (positive in flight).
     pub fn event_indicators(&self) -> [f64; N_INDICATORS] {
         let x: &[f64; NX] = self.y[..NX].try_into().expect("14 states");
-        let du = self.car.kinematics(x).du;
-        let road = self.road_now();
-        std::array::from_fn(|i| match i {
-            0..4 => du[i],
-            _ if self.car.unilateral() => {
-                let j = i - 4;
-                self.car.lift_indicator(j, self.y[Z_U + j] - road[j])
-            }
-            _ => 1.0,
-        })
+        indicators(&self.car, x, &self.road_now())
     }
 
     /// The time events after now: the next road edge, the window's opening.

@@ -175,8 +175,9 @@ pub fn describe<M: Model>(
 /// table's derivative rows.
 ///
 /// # Panics
-/// If the table's derivative rows do not match [`Exchange::N_STATES`] (see
-/// [`vars::check_states`]): a bug of the table, found by any test or
+/// If the table's derivative rows do not match [`Exchange::N_STATES`] or
+/// its indicator rows [`Exchange::N_INDICATORS`] (see [`vars::check_states`]
+/// and [`vars::check_indicators`]): a bug of the table, found by any test or
 /// `cargo xtask` run that writes the model description.
 pub fn describe_exchange<M: Exchange>(
     name: &'static str,
@@ -184,7 +185,9 @@ pub fn describe_exchange<M: Exchange>(
     units: Vec<Unit>,
     default_experiment: DefaultExperiment,
 ) -> Fmu {
-    if let Err(e) = vars::check_states(M::vars(), M::N_STATES) {
+    if let Err(e) = vars::check_states(M::vars(), M::N_STATES)
+        .and_then(|()| vars::check_indicators(M::vars(), M::N_INDICATORS))
+    {
         panic!("{name}: the variable table does not fit Model Exchange: {e}");
     }
     Fmu {

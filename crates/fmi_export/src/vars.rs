@@ -59,6 +59,10 @@ pub struct Var<C, S> {
     /// have one, in table order, are the continuous-state vector of Model
     /// Exchange (fmi2GetContinuousStates, fmi2GetDerivatives).
     pub derivative_of: Option<&'static str>,
+    /// An event indicator of Model Exchange: the rows marked so, in table
+    /// order, are the indicator vector (fmi3GetEventIndicators; FMI 3.0
+    /// lists them in ModelStructure `<EventIndicator>`).
+    pub event_indicator: bool,
 }
 
 impl<C, S> Clone for Var<C, S> {
@@ -119,6 +123,7 @@ impl<C, S> Var<C, S> {
             min: None,
             max: None,
             derivative_of: None,
+            event_indicator: false,
             access: Access::Time,
         }
     }
@@ -144,6 +149,7 @@ impl<C, S> Var<C, S> {
             min,
             max,
             derivative_of: None,
+            event_indicator: false,
             access: Access::Param { get, set },
         }
     }
@@ -166,6 +172,7 @@ impl<C, S> Var<C, S> {
             min: None,
             max: None,
             derivative_of: None,
+            event_indicator: false,
             access: Access::Calculated(get),
         }
     }
@@ -202,6 +209,7 @@ impl<C, S> Var<C, S> {
             min: None,
             max: None,
             derivative_of: None,
+            event_indicator: false,
             access: Access::Input(k),
         }
     }
@@ -224,6 +232,7 @@ impl<C, S> Var<C, S> {
             min: None,
             max: None,
             derivative_of: None,
+            event_indicator: false,
             access: Access::Output(get),
         }
     }
@@ -243,6 +252,22 @@ impl<C, S> Var<C, S> {
             causality: Causality::Local,
             access: Access::Local(get),
             ..Self::output(name, unit, description, get)
+        }
+    }
+
+    /// An event indicator (a sign change is a state event): local,
+    /// continuous, initial calculated, read from the snapshot, so that it
+    /// can be read in both kinds of instance; FMI 3.0 lists it in
+    /// ModelStructure `<EventIndicator>`.
+    pub const fn indicator(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+        get: fn(&S) -> f64,
+    ) -> Self {
+        Var {
+            event_indicator: true,
+            ..Self::state(name, unit, description, get)
         }
     }
 
@@ -386,6 +411,7 @@ pub fn variables<C, S>(table: &[Var<C, S>], defaults: &C) -> Vec<Variable> {
             description: v.description,
             min: v.min,
             max: v.max,
+            event_indicator: v.event_indicator,
         })
         .collect()
 }
@@ -442,6 +468,28 @@ pub fn check_states<C, S>(table: &[Var<C, S>], n_states: usize) -> Result<(), St
         seen.push(k);
     }
     Ok(())
+}
+
+/// Checks the table against a model with `n_indicators` event
+/// indicators: exactly that many indicator rows, each a continuous Real.
+pub fn check_indicators<C, S>(table: &[Var<C, S>], n_indicators: usize) -> Result<(), String> {
+    let rows: Vec<_> = table.iter().filter(|v| v.event_indicator).collect();
+    if rows.len() != n_indicators {
+        return Err(format!(
+            "the table has {} event-indicator rows, and the model {n_indicators} event indicators",
+            rows.len()
+        ));
+    }
+    match rows
+        .iter()
+        .find(|v| v.ty != VarType::Real || v.variability != Variability::Continuous)
+    {
+        Some(v) => Err(format!(
+            "row {}: an event indicator must be a continuous Real",
+            v.name
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Value reference of a variable by name.

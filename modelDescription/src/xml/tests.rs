@@ -41,6 +41,7 @@ fn var(
         min: None,
         max: None,
         derivative: None,
+        event_indicator: false,
     }
 }
 
