@@ -201,3 +201,4 @@ impl Exchange for Sim {
 }
 
 fmi_export::export_fmi2_me!(Sim);
+fmi_export::export_fmi3!(Sim);

@@ -36,7 +36,9 @@ use crate::solver::{newton_root, quadratic_roots, quartic};
 pub use config::{Config, Inputs, Method, RoadMode, X0_NAMES};
 use edges::RoadEdges;
 use events::Indicators;
-pub use exchange::{derivatives, indicators, EventChange, ExchangeRun, Switches, N_INDICATORS, N_STATES};
+pub use exchange::{
+    derivatives, indicators, EventChange, ExchangeRun, Switches, N_INDICATORS, N_STATES,
+};
 pub use facade::Sim;
 use kink::*;
 use plant::*;

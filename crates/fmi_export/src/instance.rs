@@ -9,13 +9,14 @@ use crate::vars::{self, Access, Var};
 use crate::{Model, ParamError, Ramp};
 use model_description::{Causality, VarType};
 
-pub use crate::phase::{allowed, Kind, Phase};
+pub use crate::phase::{allowed, allowed3, Kind, Phase, Standard};
 
 /// Everything that went wrong in a call, with what the log message needs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FmiError {
     IllegalCall {
         mode: Phase,
+        standard: Standard,
     },
     Null {
         arg: &'static str,
@@ -52,7 +53,9 @@ pub enum FmiError {
 impl std::fmt::Display for FmiError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            FmiError::IllegalCall { mode } => write!(f, "illegal call in state {}", mode.name()),
+            FmiError::IllegalCall { mode, standard } => {
+                write!(f, "illegal call in state {}", mode.name_in(*standard))
+            }
             FmiError::Null { arg } => write!(f, "argument {arg} is NULL"),
             FmiError::UnknownVr { vr } => write!(f, "unknown value reference {vr}"),
             FmiError::WrongType { vr, name, want } => {
@@ -64,7 +67,7 @@ impl std::fmt::Display for FmiError {
             }
             FmiError::WrongKind { function, instance } => write!(
                 f,
-                "not available: a {} function, and this instance is {} (fmuType of fmi2Instantiate)",
+                "not available: a {} function, and this instance is {} (as it was instantiated)",
                 function.name(),
                 instance.name()
             ),
@@ -214,6 +217,8 @@ pub struct Instance<M: Model> {
     pub core: Core<M>,
     /// `Some` for a model-exchange instance ([`Instance::new_exchange`])
     pub(crate) start_exchange: Option<StartFn<M>>,
+    /// whose C functions made it (names in messages, handle tags)
+    pub standard: Standard,
 }
 
 /// Relative slack for communication points that masters accumulate with round-off.
@@ -226,6 +231,7 @@ impl<M: Model> Instance<M> {
             logger,
             core: Core::default(),
             start_exchange: None,
+            standard: Standard::Fmi2,
         }
     }
 
@@ -282,6 +288,7 @@ impl<M: Model> Instance<M> {
         } else {
             Err(FmiError::IllegalCall {
                 mode: self.core.mode,
+                standard: self.standard,
             })
         }
     }
@@ -482,7 +489,7 @@ impl<M: Model> Instance<M> {
             }
             Access::Output(_) => Some("it is an output".into()),
             Access::Local(_) => Some(
-                "it is a local variable (a continuous state is set with fmi2SetContinuousStates)"
+                "it is a local variable (a continuous state is set with SetContinuousStates)"
                     .into(),
             ),
         };

@@ -26,6 +26,7 @@
 
 pub mod exchange;
 pub mod ffi;
+pub mod fmi3;
 pub mod instance;
 pub mod instance_me;
 pub mod log;
@@ -222,7 +223,7 @@ macro_rules! export_fmi2 {
 macro_rules! export_fmi2_me {
     ($model:ty) => {
         $crate::__export_fmi2_common!($model, ffi::me);
-        $crate::__export_fmi2!($model;
+        $crate::__export_c!($model, "FMI 2.0";
             fmi2EnterEventMode => ffi::me::enter_event_mode(c: $crate::ffi::Component) -> $crate::ffi::Status;
             fmi2NewDiscreteStates => ffi::me::new_discrete_states(c: $crate::ffi::Component, info: *mut $crate::ffi::me::EventInfoC) -> $crate::ffi::Status;
             fmi2EnterContinuousTimeMode => ffi::me::enter_continuous_time_mode(c: $crate::ffi::Component) -> $crate::ffi::Status;
@@ -237,6 +238,96 @@ macro_rules! export_fmi2_me {
     };
 }
 
+/// Exports every FMI 3.0 C function (FMI 3.0 fmi3Functions.h, 75 of
+/// them) for a model that implements [`Exchange`]:
+/// `fmi_export::export_fmi3!(MyModel);` once, in the cdylib crate, next to
+/// [`export_fmi2_me!`]: the one binary serves both standards (the symbols
+/// differ by prefix). Each export forwards to the generic function of
+/// [`fmi3`] of that name; the functions of undeclared capabilities return
+/// fmi3Error with a message ([`fmi3::unsupported`]).
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($model:ty) => {
+        $crate::__export_c!($model, "FMI 3.0";
+            fmi3GetVersion => fmi3::get_version() -> *const ::std::ffi::c_char;
+            fmi3SetDebugLogging => fmi3::set_debug_logging(c: $crate::ffi::Component, on: $crate::fmi3::Bool, n: usize, cats: *const *const ::std::ffi::c_char) -> $crate::fmi3::Status;
+            fmi3InstantiateModelExchange => fmi3::instantiate_model_exchange(name: *const ::std::ffi::c_char, token: *const ::std::ffi::c_char, res: *const ::std::ffi::c_char, visible: $crate::fmi3::Bool, on: $crate::fmi3::Bool, env: *mut ::std::ffi::c_void, log: Option<$crate::log::LogMessageFn>) -> $crate::ffi::Component;
+            fmi3InstantiateCoSimulation => fmi3::instantiate_co_simulation(name: *const ::std::ffi::c_char, token: *const ::std::ffi::c_char, res: *const ::std::ffi::c_char, visible: $crate::fmi3::Bool, on: $crate::fmi3::Bool, event_mode: $crate::fmi3::Bool, early: $crate::fmi3::Bool, req: *const u32, n_req: usize, env: *mut ::std::ffi::c_void, log: Option<$crate::log::LogMessageFn>, update: $crate::fmi3::IntermediateUpdateFn) -> $crate::ffi::Component;
+            fmi3InstantiateScheduledExecution => fmi3::unsupported::instantiate_scheduled_execution(name: *const ::std::ffi::c_char, token: *const ::std::ffi::c_char, res: *const ::std::ffi::c_char, visible: $crate::fmi3::Bool, on: $crate::fmi3::Bool, env: *mut ::std::ffi::c_void, log: Option<$crate::log::LogMessageFn>, clock: $crate::fmi3::unsupported::ClockUpdateFn, lock: $crate::fmi3::unsupported::PreemptionFn, unlock: $crate::fmi3::unsupported::PreemptionFn) -> $crate::ffi::Component;
+            fmi3FreeInstance => fmi3::free_instance(c: $crate::ffi::Component) -> ();
+            fmi3EnterInitializationMode => fmi3::enter_initialization_mode(c: $crate::ffi::Component, tol_defined: $crate::fmi3::Bool, tol: f64, start: f64, stop_defined: $crate::fmi3::Bool, stop: f64) -> $crate::fmi3::Status;
+            fmi3ExitInitializationMode => fmi3::exit_initialization_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3EnterEventMode => fmi3::me::enter_event_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3Terminate => fmi3::terminate(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3Reset => fmi3::reset(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3GetFloat32 => fmi3::values::get_float32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut f32, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetFloat64 => fmi3::values::get_float64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut f64, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetInt8 => fmi3::values::get_int8(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut i8, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetUInt8 => fmi3::values::get_uint8(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut u8, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetInt16 => fmi3::values::get_int16(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut i16, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetUInt16 => fmi3::values::get_uint16(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut u16, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetInt32 => fmi3::values::get_int32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut i32, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetUInt32 => fmi3::values::get_uint32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut u32, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetInt64 => fmi3::values::get_int64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut i64, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetUInt64 => fmi3::values::get_uint64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut u64, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetBoolean => fmi3::values::get_boolean(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut $crate::fmi3::Bool, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetString => fmi3::values::get_string(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut *const ::std::ffi::c_char, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetBinary => fmi3::values::get_binary(c: $crate::ffi::Component, vr: *const u32, nvr: usize, sizes: *mut usize, v: *mut *const u8, nv: usize) -> $crate::fmi3::Status;
+            fmi3GetClock => fmi3::values::get_clock(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *mut $crate::fmi3::Bool) -> $crate::fmi3::Status;
+            fmi3SetFloat32 => fmi3::values::set_float32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const f32, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetFloat64 => fmi3::values::set_float64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const f64, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetInt8 => fmi3::values::set_int8(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const i8, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetUInt8 => fmi3::values::set_uint8(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const u8, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetInt16 => fmi3::values::set_int16(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const i16, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetUInt16 => fmi3::values::set_uint16(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const u16, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetInt32 => fmi3::values::set_int32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const i32, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetUInt32 => fmi3::values::set_uint32(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const u32, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetInt64 => fmi3::values::set_int64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const i64, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetUInt64 => fmi3::values::set_uint64(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const u64, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetBoolean => fmi3::values::set_boolean(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const $crate::fmi3::Bool, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetString => fmi3::values::set_string(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const *const ::std::ffi::c_char, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetBinary => fmi3::values::set_binary(c: $crate::ffi::Component, vr: *const u32, nvr: usize, sizes: *const usize, v: *const *const u8, nv: usize) -> $crate::fmi3::Status;
+            fmi3SetClock => fmi3::values::set_clock(c: $crate::ffi::Component, vr: *const u32, nvr: usize, v: *const $crate::fmi3::Bool) -> $crate::fmi3::Status;
+            fmi3GetNumberOfVariableDependencies => fmi3::unsupported::get_number_of_variable_dependencies(c: $crate::ffi::Component, vr: u32, n: *mut usize) -> $crate::fmi3::Status;
+            fmi3GetVariableDependencies => fmi3::unsupported::get_variable_dependencies(c: $crate::ffi::Component, dep: u32, ei_dep: *mut usize, ind: *mut u32, ei_ind: *mut usize, kinds: *mut ::std::ffi::c_int, n: usize) -> $crate::fmi3::Status;
+            fmi3GetFMUState => fmi3::get_fmu_state(c: $crate::ffi::Component, s: *mut $crate::ffi::FmuState) -> $crate::fmi3::Status;
+            fmi3SetFMUState => fmi3::set_fmu_state(c: $crate::ffi::Component, s: $crate::ffi::FmuState) -> $crate::fmi3::Status;
+            fmi3FreeFMUState => fmi3::free_fmu_state(c: $crate::ffi::Component, s: *mut $crate::ffi::FmuState) -> $crate::fmi3::Status;
+            fmi3SerializedFMUStateSize => fmi3::serialized_fmu_state_size(c: $crate::ffi::Component, s: $crate::ffi::FmuState, size: *mut usize) -> $crate::fmi3::Status;
+            fmi3SerializeFMUState => fmi3::serialize_fmu_state(c: $crate::ffi::Component, s: $crate::ffi::FmuState, bytes: *mut u8, size: usize) -> $crate::fmi3::Status;
+            fmi3DeserializeFMUState => fmi3::deserialize_fmu_state(c: $crate::ffi::Component, bytes: *const u8, size: usize, s: *mut $crate::ffi::FmuState) -> $crate::fmi3::Status;
+            fmi3GetDirectionalDerivative => fmi3::unsupported::get_directional_derivative(c: $crate::ffi::Component, u: *const u32, nu: usize, k: *const u32, nk: usize, seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) -> $crate::fmi3::Status;
+            fmi3GetAdjointDerivative => fmi3::unsupported::get_adjoint_derivative(c: $crate::ffi::Component, u: *const u32, nu: usize, k: *const u32, nk: usize, seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) -> $crate::fmi3::Status;
+            fmi3EnterConfigurationMode => fmi3::unsupported::enter_configuration_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3ExitConfigurationMode => fmi3::unsupported::exit_configuration_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3GetIntervalDecimal => fmi3::unsupported::get_interval_decimal(c: $crate::ffi::Component, vr: *const u32, nvr: usize, iv: *mut f64, q: *mut ::std::ffi::c_int) -> $crate::fmi3::Status;
+            fmi3GetIntervalFraction => fmi3::unsupported::get_interval_fraction(c: $crate::ffi::Component, vr: *const u32, nvr: usize, cn: *mut u64, rs: *mut u64, q: *mut ::std::ffi::c_int) -> $crate::fmi3::Status;
+            fmi3GetShiftDecimal => fmi3::unsupported::get_shift_decimal(c: $crate::ffi::Component, vr: *const u32, nvr: usize, sh: *mut f64) -> $crate::fmi3::Status;
+            fmi3GetShiftFraction => fmi3::unsupported::get_shift_fraction(c: $crate::ffi::Component, vr: *const u32, nvr: usize, cn: *mut u64, rs: *mut u64) -> $crate::fmi3::Status;
+            fmi3SetIntervalDecimal => fmi3::unsupported::set_interval_decimal(c: $crate::ffi::Component, vr: *const u32, nvr: usize, iv: *const f64) -> $crate::fmi3::Status;
+            fmi3SetIntervalFraction => fmi3::unsupported::set_interval_fraction(c: $crate::ffi::Component, vr: *const u32, nvr: usize, cn: *const u64, rs: *const u64) -> $crate::fmi3::Status;
+            fmi3SetShiftDecimal => fmi3::unsupported::set_shift_decimal(c: $crate::ffi::Component, vr: *const u32, nvr: usize, sh: *const f64) -> $crate::fmi3::Status;
+            fmi3SetShiftFraction => fmi3::unsupported::set_shift_fraction(c: $crate::ffi::Component, vr: *const u32, nvr: usize, cn: *const u64, rs: *const u64) -> $crate::fmi3::Status;
+            fmi3EvaluateDiscreteStates => fmi3::unsupported::evaluate_discrete_states(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3UpdateDiscreteStates => fmi3::me::update_discrete_states(c: $crate::ffi::Component, need: *mut $crate::fmi3::Bool, term: *mut $crate::fmi3::Bool, nom: *mut $crate::fmi3::Bool, val: *mut $crate::fmi3::Bool, next_def: *mut $crate::fmi3::Bool, next: *mut f64) -> $crate::fmi3::Status;
+            fmi3EnterContinuousTimeMode => fmi3::me::enter_continuous_time_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3CompletedIntegratorStep => fmi3::me::completed_integrator_step(c: $crate::ffi::Component, no_prior: $crate::fmi3::Bool, event: *mut $crate::fmi3::Bool, term: *mut $crate::fmi3::Bool) -> $crate::fmi3::Status;
+            fmi3SetTime => fmi3::me::set_time(c: $crate::ffi::Component, t: f64) -> $crate::fmi3::Status;
+            fmi3SetContinuousStates => fmi3::me::set_continuous_states(c: $crate::ffi::Component, x: *const f64, nx: usize) -> $crate::fmi3::Status;
+            fmi3GetContinuousStateDerivatives => fmi3::me::get_continuous_state_derivatives(c: $crate::ffi::Component, dx: *mut f64, nx: usize) -> $crate::fmi3::Status;
+            fmi3GetEventIndicators => fmi3::me::get_event_indicators(c: $crate::ffi::Component, z: *mut f64, nz: usize) -> $crate::fmi3::Status;
+            fmi3GetContinuousStates => fmi3::me::get_continuous_states(c: $crate::ffi::Component, x: *mut f64, nx: usize) -> $crate::fmi3::Status;
+            fmi3GetNominalsOfContinuousStates => fmi3::me::get_nominals_of_continuous_states(c: $crate::ffi::Component, x: *mut f64, nx: usize) -> $crate::fmi3::Status;
+            fmi3GetNumberOfEventIndicators => fmi3::me::get_number_of_event_indicators(c: $crate::ffi::Component, n: *mut usize) -> $crate::fmi3::Status;
+            fmi3GetNumberOfContinuousStates => fmi3::me::get_number_of_continuous_states(c: $crate::ffi::Component, n: *mut usize) -> $crate::fmi3::Status;
+            fmi3EnterStepMode => fmi3::cs::enter_step_mode(c: $crate::ffi::Component) -> $crate::fmi3::Status;
+            fmi3GetOutputDerivatives => fmi3::cs::get_output_derivatives(c: $crate::ffi::Component, vr: *const u32, nvr: usize, orders: *const i32, v: *mut f64, nv: usize) -> $crate::fmi3::Status;
+            fmi3DoStep => fmi3::cs::do_step(c: $crate::ffi::Component, t: f64, h: f64, no_prior: $crate::fmi3::Bool, event: *mut $crate::fmi3::Bool, term: *mut $crate::fmi3::Bool, early: *mut $crate::fmi3::Bool, last: *mut f64) -> $crate::fmi3::Status;
+            fmi3ActivateModelPartition => fmi3::unsupported::activate_model_partition(c: $crate::ffi::Component, clock: u32, t: f64) -> $crate::fmi3::Status;
+        );
+    };
+}
+
 /// The common and co-simulation exports, with fmi2Instantiate from the
 /// module `$inst` of [`ffi`] (`ffi` refuses Model Exchange, `ffi::me`
 /// serves it).
@@ -244,7 +335,7 @@ macro_rules! export_fmi2_me {
 #[macro_export]
 macro_rules! __export_fmi2_common {
     ($model:ty, $($inst:ident)::+) => {
-        $crate::__export_fmi2!($model;
+        $crate::__export_c!($model, "FMI 2.0";
             fmi2GetTypesPlatform => ffi::get_types_platform() -> *const ::std::ffi::c_char;
             fmi2GetVersion => ffi::get_version() -> *const ::std::ffi::c_char;
             fmi2SetDebugLogging => ffi::set_debug_logging(c: $crate::ffi::Component, on: ::std::ffi::c_int, n: usize, cats: *const *const ::std::ffi::c_char) -> $crate::ffi::Status;
@@ -283,17 +374,18 @@ macro_rules! __export_fmi2_common {
     };
 }
 
-/// The expansion of [`export_fmi2!`] and [`export_fmi2_me!`]: one
-/// `#[no_mangle]` forwarder each, to the function at that path of this crate.
+/// The expansion of [`export_fmi2!`], [`export_fmi2_me!`] and
+/// [`export_fmi3!`]: one `#[no_mangle]` forwarder each, to the function at
+/// that path of this crate.
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __export_fmi2 {
-    ($model:ty; $($c_name:ident => $($glue:ident)::+($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+macro_rules! __export_c {
+    ($model:ty, $standard:literal; $($c_name:ident => $($glue:ident)::+($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
         $(
-            /// FMI 2.0 function of the same name.
+            #[doc = concat!($standard, " function of the same name.")]
             ///
             /// # Safety
-            /// Called by an FMI master with the arguments the FMI 2.0 standard
+            /// Called by an FMI master with the arguments the standard
             /// prescribes for this function; the glue checks NULL pointers,
             /// value references and the state machine.
             #[no_mangle]

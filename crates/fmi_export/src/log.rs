@@ -1,5 +1,6 @@
-//! The master's logger: categories, loggingOn, and the one unsafe call of
-//! the variadic C function.
+//! The master's logger: categories, loggingOn, and the unsafe calls of the
+//! master's C function (FMI 2.0's variadic fmi2CallbackLogger, FMI 3.0's
+//! fmi3LogMessageCallback).
 
 use model_description::LogCategory;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -7,6 +8,10 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 /// fmi2CallbackLogger: printf-style and variadic; Rust only calls it.
 pub type LoggerFn =
     unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+/// fmi3LogMessageCallback: (instanceEnvironment, status, category, message),
+/// no instance name and no format.
+pub type LogMessageFn = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
 
 /// fmi2CallbackFunctions, field for field.
 #[repr(C)]
@@ -83,8 +88,17 @@ impl CallbackFunctions {
     }
 }
 
+/// Where messages go: the callback of the standard the instance was made by.
+enum Sink {
+    Fmi2(CallbackFunctions),
+    Fmi3 {
+        environment: *mut c_void,
+        log_message: Option<LogMessageFn>,
+    },
+}
+
 pub struct Logger {
-    callbacks: CallbackFunctions,
+    sink: Sink,
     instance_name: CString,
     logging_on: bool,
     enabled: [bool; N_CATEGORIES],
@@ -92,8 +106,27 @@ pub struct Logger {
 
 impl Logger {
     pub fn new(callbacks: CallbackFunctions, instance_name: &str, logging_on: bool) -> Logger {
+        Self::with_sink(Sink::Fmi2(callbacks), instance_name, logging_on)
+    }
+
+    /// The logger of an FMI 3.0 instance: `log_message` may be NULL (then
+    /// nothing is logged).
+    pub fn new_fmi3(
+        environment: *mut c_void,
+        log_message: Option<LogMessageFn>,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Logger {
+        let sink = Sink::Fmi3 {
+            environment,
+            log_message,
+        };
+        Self::with_sink(sink, instance_name, logging_on)
+    }
+
+    fn with_sink(sink: Sink, instance_name: &str, logging_on: bool) -> Logger {
         Logger {
-            callbacks,
+            sink,
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
             logging_on,
             enabled: [true; N_CATEGORIES],
@@ -163,23 +196,41 @@ impl Logger {
     }
 
     fn emit(&self, status: c_int, category: &CStr, message: &str) {
-        let Some(logger) = self.callbacks.logger else {
-            return;
-        };
-        // '#' starts a value-reference escape in FMI messages; '##' is a literal '#'
-        let text = CString::new(message.replace('#', "##").replace('\0', " ")).unwrap_or_default();
-        // SAFETY: `logger` is the master's fmi2CallbackLogger; every pointer passed is a valid
-        // NUL-terminated string that outlives the call, and the message goes through a literal
-        // "%s" format so that no '%' in it is read as a conversion.
-        unsafe {
-            logger(
-                self.callbacks.component_environment,
-                self.instance_name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                text.as_ptr(),
-            );
+        match self.sink {
+            Sink::Fmi2(callbacks) => {
+                let Some(logger) = callbacks.logger else {
+                    return;
+                };
+                // '#' starts a value-reference escape in FMI 2.0 messages; '##' is a literal '#'
+                let text =
+                    CString::new(message.replace('#', "##").replace('\0', " ")).unwrap_or_default();
+                // SAFETY: `logger` is the master's fmi2CallbackLogger; every pointer passed is a
+                // valid NUL-terminated string that outlives the call, and the message goes
+                // through a literal "%s" format so that no '%' in it is read as a conversion.
+                unsafe {
+                    logger(
+                        callbacks.component_environment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        c"%s".as_ptr(),
+                        text.as_ptr(),
+                    );
+                }
+            }
+            Sink::Fmi3 {
+                environment,
+                log_message,
+            } => {
+                let Some(log_message) = log_message else {
+                    return;
+                };
+                let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: `log_message` is the master's fmi3LogMessageCallback, given with its
+                // instanceEnvironment; category and message are valid NUL-terminated strings that
+                // outlive the call (FMI 3.0 messages are plain text, no format).
+                unsafe { log_message(environment, status, category.as_ptr(), text.as_ptr()) };
+            }
         }
     }
 }

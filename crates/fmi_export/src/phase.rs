@@ -1,8 +1,39 @@
 //! The states of an FMU instance and, per C function, the states it may be
-//! called in (FMI 2.0, sections 3.2.3 and 4.2.4, as the Reference-FMUs
-//! spell them out). The co-simulation and model-exchange states are
-//! disjoint bits except Instantiated, InitializationMode, Terminated and
-//! Error, so one mask per function serves both kinds of instance.
+//! called in (FMI 2.0, sections 3.2.3 and 4.2.4; FMI 3.0, sections 2.3,
+//! 3.2 and 4.2; as the Reference-FMUs spell them out). The co-simulation
+//! and model-exchange states are disjoint bits except Instantiated,
+//! InitializationMode, Terminated and Error, so one mask per function
+//! serves both kinds of instance. Both standards share the states: FMI
+//! 3.0's Step Mode is FMI 2.0's StepComplete, its Step Discarded (the
+//! Reference-FMUs' name for the state after a discarded fmi3DoStep) is
+//! StepFailed; [`allowed`] holds the FMI 2.0 masks, [`allowed3`] the FMI
+//! 3.0 ones.
+
+/// The standard whose C functions made an instance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
+impl Standard {
+    /// Marks the instance handles of this standard, so that a component of
+    /// one standard is refused by the functions of the other.
+    pub(crate) fn salt(self) -> u64 {
+        match self {
+            Standard::Fmi2 => 0,
+            Standard::Fmi3 => 0x3333_0000_0000_0003,
+        }
+    }
+
+    /// The prefix of its C functions.
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Standard::Fmi2 => "fmi2",
+            Standard::Fmi3 => "fmi3",
+        }
+    }
+}
 
 /// What an instance serves: fmi2Instantiate's fmuType.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,6 +109,15 @@ impl Phase {
         }
     }
 
+    /// The state's name in `standard` (for log messages).
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        match (standard, self) {
+            (Standard::Fmi3, Phase::StepComplete) => "StepMode",
+            (Standard::Fmi3, Phase::StepFailed) => "StepDiscarded",
+            _ => self.name(),
+        }
+    }
+
     /// The phase of bit value `bits` (for loading a saved state).
     pub fn from_bits(bits: u64) -> Option<Phase> {
         Phase::ALL.into_iter().find(|&p| p as u64 == bits)
@@ -139,4 +179,52 @@ pub mod allowed {
     pub const GET_DERIVATIVES: u32 = ME_RUNNING | Terminated as u32 | Error as u32;
     pub const GET_NOMINALS: u32 =
         Instantiated as u32 | ME_RUNNING | Terminated as u32 | Error as u32;
+}
+
+/// FMI 3.0 allowed-state masks, one per C function (FMI 3.0, 2.3, 3.2, 4.2;
+/// the Reference-FMUs' fmi3Functions.c). Where the standard leaves it open
+/// the masks follow FMI 2.0's: values can be read after a failure (Error,
+/// StepDiscarded) for debugging.
+pub mod allowed3 {
+    use super::Phase::*;
+    const ANY: u32 = super::allowed::FMU_STATE;
+    const ME_RUNNING: u32 = EventMode as u32 | ContinuousTimeMode as u32;
+    pub const SET_DEBUG_LOGGING: u32 = ANY;
+    pub const ENTER_INIT: u32 = Instantiated as u32;
+    pub const EXIT_INIT: u32 = InitializationMode as u32;
+    pub const TERMINATE: u32 = StepComplete as u32 | StepFailed as u32 | ME_RUNNING;
+    pub const RESET: u32 = ANY;
+    /// also in Instantiated: the values of the start values
+    pub const GET: u32 = ANY;
+    /// Float64 inputs are continuous: also in ContinuousTimeMode.
+    pub const SET_FLOAT: u32 = Instantiated as u32
+        | InitializationMode as u32
+        | StepComplete as u32
+        | EventMode as u32
+        | ContinuousTimeMode as u32;
+    /// the discrete types: not in ContinuousTimeMode
+    pub const SET_DISCRETE: u32 =
+        Instantiated as u32 | InitializationMode as u32 | StepComplete as u32 | EventMode as u32;
+    pub const FMU_STATE: u32 = ANY;
+    /// functions of capabilities this glue does not declare (directional
+    /// and adjoint derivatives, clocks, configuration mode, variable
+    /// dependencies): callable anywhere, and refused with a message
+    pub const UNSUPPORTED: u32 = ANY;
+    pub const NUMBER_OF: u32 = ANY;
+
+    // co-simulation
+    pub const ENTER_STEP_MODE: u32 = EventMode as u32;
+    pub const GET_OUTPUT_DERIVATIVES: u32 =
+        StepComplete as u32 | StepFailed as u32 | Terminated as u32 | Error as u32;
+    pub const DO_STEP: u32 = StepComplete as u32;
+
+    // model exchange
+    pub const ENTER_EVENT_MODE: u32 = ContinuousTimeMode as u32;
+    pub const UPDATE_DISCRETE_STATES: u32 = EventMode as u32;
+    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = EventMode as u32;
+    pub const COMPLETED_INTEGRATOR_STEP: u32 = ContinuousTimeMode as u32;
+    pub const SET_TIME: u32 = ME_RUNNING;
+    pub const SET_CONTINUOUS_STATES: u32 = ContinuousTimeMode as u32;
+    pub const GET_STATE_ARRAYS: u32 =
+        InitializationMode as u32 | ME_RUNNING | Terminated as u32 | Error as u32;
 }

@@ -3,3 +3,4 @@
 //! crate and the FMI glue `fmi_export`.
 
 fmi_export::export_fmi2_me!(road::fmu::RoadFmu);
+fmi_export::export_fmi3!(road::fmu::RoadFmu);

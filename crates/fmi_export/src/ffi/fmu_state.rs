@@ -5,13 +5,41 @@
 //! [`super`].
 #![allow(clippy::missing_safety_doc)]
 
-use super::{call, interface, out_ptr, slice, slice_mut, Component, FmuState, Handle, Status};
-use crate::instance::{allowed, Core, FmiError, FmiResult};
+use super::{call_in, interface, out_ptr, slice, slice_mut, Component, FmuState, Handle, Status};
+use crate::instance::{allowed, Core, FmiError, FmiResult, Standard};
+use crate::log::OK;
 use crate::Model;
 use std::ffi::c_char;
 
+/// [`call_in`] of a function that returns fmi2OK/fmi3OK when it succeeds.
+fn call_as<M: Model>(
+    (standard, func): (Standard, &str),
+    c: Component,
+    f: impl FnOnce(&mut Handle<M>) -> FmiResult,
+) -> Status {
+    call_in::<M>(standard, c, func, None, allowed::FMU_STATE, |h| {
+        f(h).map(|()| OK)
+    })
+}
+
+/// The FMI 2.0 names; the FMI 3.0 layer passes its own.
+const GET: (Standard, &str) = (Standard::Fmi2, "fmi2GetFMUstate");
+const SET: (Standard, &str) = (Standard::Fmi2, "fmi2SetFMUstate");
+const FREE: (Standard, &str) = (Standard::Fmi2, "fmi2FreeFMUstate");
+const SIZE: (Standard, &str) = (Standard::Fmi2, "fmi2SerializedFMUstateSize");
+const SERIALIZE: (Standard, &str) = (Standard::Fmi2, "fmi2SerializeFMUstate");
+const DESERIALIZE: (Standard, &str) = (Standard::Fmi2, "fmi2DeSerializeFMUstate");
+
 pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
-    call::<M>(c, "fmi2GetFMUstate", allowed::FMU_STATE, |h| {
+    get_fmu_state_in::<M>(GET, c, state)
+}
+
+pub(crate) fn get_fmu_state_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    state: *mut FmuState,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let slot = out_ptr(state, "FMUstate")?;
         let existing = *slot as *mut Core<M>;
         if !existing.is_null() && h.states.contains(&existing) {
@@ -27,11 +55,19 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: Component, state: FmuState) -> Status {
-    call::<M>(c, "fmi2SetFMUstate", allowed::FMU_STATE, |h| {
+    set_fmu_state_in::<M>(SET, c, state)
+}
+
+pub(crate) fn set_fmu_state_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    state: FmuState,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let p = state as *mut Core<M>;
         if !h.states.contains(&p) {
             return Err(FmiError::Invalid(
-                "FMUstate was not made by fmi2GetFMUstate of this instance (or is freed)".into(),
+                "FMUstate was not made by GetFMUState of this instance (or is freed)".into(),
             ));
         }
         // SAFETY: `p` is a live Box<Core> this instance made (it is in `states`).
@@ -41,7 +77,15 @@ pub unsafe fn set_fmu_state<M: Model>(c: Component, state: FmuState) -> Status {
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
-    call::<M>(c, "fmi2FreeFMUstate", allowed::FMU_STATE, |h| {
+    free_fmu_state_in::<M>(FREE, c, state)
+}
+
+pub(crate) fn free_fmu_state_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    state: *mut FmuState,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let slot = out_ptr(state, "FMUstate")?;
         let p = *slot as *mut Core<M>;
         if p.is_null() {
@@ -49,7 +93,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> St
         }
         let Some(i) = h.states.iter().position(|&s| s == p) else {
             return Err(FmiError::Invalid(
-                "FMUstate was not made by fmi2GetFMUstate of this instance (or is freed)".into(),
+                "FMUstate was not made by GetFMUState of this instance (or is freed)".into(),
             ));
         };
         h.states.swap_remove(i);
@@ -78,7 +122,16 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: FmuState,
     size: *mut usize,
 ) -> Status {
-    call::<M>(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |h| {
+    serialized_fmu_state_size_in::<M>(SIZE, c, state, size)
+}
+
+pub(crate) fn serialized_fmu_state_size_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    state: FmuState,
+    size: *mut usize,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let n = own_state(h, state)?
             .serialize(interface::<M>(), h.inst.kind())
             .len();
@@ -93,11 +146,21 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     bytes: *mut c_char,
     size: usize,
 ) -> Status {
-    call::<M>(c, "fmi2SerializeFMUstate", allowed::FMU_STATE, |h| {
+    serialize_fmu_state_in::<M>(SERIALIZE, c, state, bytes, size)
+}
+
+pub(crate) fn serialize_fmu_state_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    state: FmuState,
+    bytes: *mut c_char,
+    size: usize,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let blob = own_state(h, state)?.serialize(interface::<M>(), h.inst.kind());
         if size < blob.len() {
             return Err(FmiError::Invalid(format!(
-                "size = {size} is too small: the state needs {} bytes (fmi2SerializedFMUstateSize)",
+                "size = {size} is too small: the state needs {} bytes (SerializedFMUStateSize)",
                 blob.len()
             )));
         }
@@ -113,7 +176,17 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut FmuState,
 ) -> Status {
-    call::<M>(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |h| {
+    deserialize_fmu_state_in::<M>(DESERIALIZE, c, bytes, size, state)
+}
+
+pub(crate) fn deserialize_fmu_state_in<M: Model>(
+    names: (Standard, &str),
+    c: Component,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut FmuState,
+) -> Status {
+    call_as::<M>(names, c, |h| {
         let slot = out_ptr(state, "FMUstate")?;
         let blob = slice(bytes as *const u8, size, "serializedState")?;
         let core = h.inst.load_state(blob)?;

@@ -44,7 +44,7 @@ const ME: Kind = Kind::ModelExchange;
 
 /// A length argument must be the declared number (numberOfContinuousStates,
 /// numberOfEventIndicators): checked before the array is touched.
-fn check_len(arg: &'static str, n: usize, want: usize) -> FmiResult {
+pub(crate) fn check_len(arg: &'static str, n: usize, want: usize) -> FmiResult {
     if n == want {
         Ok(())
     } else {

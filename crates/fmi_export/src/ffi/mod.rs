@@ -12,7 +12,9 @@
 //! components and FMU states, and wrong lengths that can be seen are caught.
 #![allow(clippy::missing_safety_doc)]
 
-use crate::instance::{allowed, Core, FmiError, FmiResult, Instance, Kind, Phase, StartFn};
+use crate::instance::{
+    allowed, Core, FmiError, FmiResult, Instance, Kind, Phase, Standard, StartFn,
+};
 use crate::log::{CallbackFunctions, Category, Logger, DISCARD, ERROR, FATAL, OK, WARNING};
 use crate::Model;
 use model_description::VarType;
@@ -91,9 +93,7 @@ fn call_with_status<M: Model>(
     call_checked(c, func, None, mask, f)
 }
 
-/// The one place where calls are checked (the kind of instance, if the
-/// function has one, then its state) and their errors and panics become
-/// statuses and log messages.
+/// [`call_in`] for an FMI 2.0 function.
 pub(crate) fn call_checked<M: Model>(
     c: Component,
     func: &str,
@@ -101,7 +101,24 @@ pub(crate) fn call_checked<M: Model>(
     mask: u32,
     f: impl FnOnce(&mut Handle<M>) -> FmiResult<Status>,
 ) -> Status {
-    let Some(h) = handle::<M>(c) else {
+    call_in(Standard::Fmi2, c, func, only, mask, f)
+}
+
+/// The one place where calls are checked (the instance belongs to
+/// `standard`, is of the kind of the function, if it has one, and in a
+/// state the mask allows) and their errors and panics become statuses and
+/// log messages. In FMI 3.0 an fmi3Error ends in state Terminated (FMI 3.0,
+/// 2.3.1: only reading values, FMU states, fmi3Reset and fmi3FreeInstance
+/// remain); in FMI 2.0 the instance stays where it was.
+pub(crate) fn call_in<M: Model>(
+    standard: Standard,
+    c: Component,
+    func: &str,
+    only: Option<Kind>,
+    mask: u32,
+    f: impl FnOnce(&mut Handle<M>) -> FmiResult<Status>,
+) -> Status {
+    let Some(h) = handle::<M>(c, standard) else {
         return ERROR;
     };
     match catch_unwind(AssertUnwindSafe(|| {
@@ -119,7 +136,11 @@ pub(crate) fn call_checked<M: Model>(
                 Category::Error
             };
             h.inst.logger.log(cat, format_args!("{func}: {e}"));
-            status_of(&e)
+            let status = status_of(&e);
+            if standard == Standard::Fmi3 && status == ERROR {
+                h.inst.core.mode = Phase::Terminated;
+            }
+            status
         }
         Err(p) => {
             h.inst.core.mode = Phase::Error;
@@ -132,15 +153,21 @@ pub(crate) fn call_checked<M: Model>(
     }
 }
 
-fn handle<'a, M: Model>(c: Component) -> Option<&'a mut Handle<M>> {
+/// The tag of the handles of `standard`'s instances of `M`.
+pub(crate) fn magic<M: Model>(standard: Standard) -> u64 {
+    interface::<M>() ^ standard.salt()
+}
+
+pub(crate) fn handle<'a, M: Model>(c: Component, standard: Standard) -> Option<&'a mut Handle<M>> {
     if c.is_null() {
         return None;
     }
-    // SAFETY: a non-NULL fmi2Component is what fmi2Instantiate returned (a leaked
-    // Box<Handle<M>>, M being the one model this binary exports), not yet freed; the master
-    // calls an instance from one thread at a time (FMI 2.0, 2.1.5).
+    // SAFETY: a non-NULL fmi2Component (fmi3Instance) is what fmi2Instantiate
+    // (fmi3Instantiate...) returned (a leaked Box<Handle<M>>, M being the one model this binary
+    // exports), not yet freed; the master calls an instance from one thread at a time (FMI 2.0,
+    // 2.1.5; FMI 3.0, 2.2.2).
     let h = unsafe { &mut *(c as *mut Handle<M>) };
-    (h.magic == interface::<M>()).then_some(h)
+    (h.magic == magic::<M>(standard)).then_some(h)
 }
 /// A slice from a master's array; NULL is fine when n = 0.
 pub(crate) fn slice<'a, T>(p: *const T, n: usize, arg: &'static str) -> FmiResult<&'a [T]> {
@@ -166,7 +193,7 @@ pub(crate) fn slice_mut<'a, T>(p: *mut T, n: usize, arg: &'static str) -> FmiRes
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-fn c_str<'a>(p: *const c_char, arg: &'static str) -> FmiResult<&'a str> {
+pub(crate) fn c_str<'a>(p: *const c_char, arg: &'static str) -> FmiResult<&'a str> {
     if p.is_null() {
         return Err(FmiError::Null { arg });
     }
@@ -290,19 +317,29 @@ pub(crate) fn instantiate_with<M: Model>(
         if kind == Kind::ModelExchange {
             inst.start_exchange = start_exchange;
         }
-        let h = Box::new(Handle::<M> {
-            magic: interface::<M>(),
-            inst,
-            states: Vec::new(),
-        });
-        Box::into_raw(h) as Component
+        into_component(inst)
     })
     .unwrap_or(std::ptr::null_mut())
 }
 
+/// The instance as a component handed to the master, tagged with its standard.
+pub(crate) fn into_component<M: Model>(inst: Instance<M>) -> Component {
+    let h = Box::new(Handle::<M> {
+        magic: magic::<M>(inst.standard),
+        inst,
+        states: Vec::new(),
+    });
+    Box::into_raw(h) as Component
+}
+
 pub unsafe fn free_instance<M: Model>(c: Component) {
+    free_in::<M>(Standard::Fmi2, c)
+}
+
+/// fmi2FreeInstance, fmi3FreeInstance.
+pub(crate) fn free_in<M: Model>(standard: Standard, c: Component) {
     let _ = catch_unwind(|| {
-        if handle::<M>(c).is_none() {
+        if handle::<M>(c, standard).is_none() {
             return;
         }
         // SAFETY: `handle` checked that c is a live Box<Handle<M>> from fmi2Instantiate; the

@@ -50,7 +50,9 @@ pub static VARS: LazyLock<Vec<Row>> = LazyLock::new(|| {
         Var::state("x", "", "the state", |s| s.x),
         Var::derivative("der_x", "x", "", "its derivative", |s| s.dx),
         Var::output("y", "", "2 x", |s| 2.0 * s.x),
-        Var::indicator("z", "", "x - 0.5: an event where x crosses 0.5", |s| s.x - 0.5),
+        Var::indicator("z", "", "x - 0.5: an event where x crosses 0.5", |s| {
+            s.x - 0.5
+        }),
     ]
 });
 
