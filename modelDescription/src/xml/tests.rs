@@ -7,7 +7,7 @@ use super::write::real_str;
 use super::XmlError;
 use crate::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, Fmu, Initial, LogCategory,
-    Unit, VarType, Variability, Variable,
+    ModelExchange, Unit, VarType, Variability, Variable,
 };
 
 use quick_xml::events::Event;
@@ -17,7 +17,7 @@ use serde::Deserialize;
 const DATE: &str = "2024-02-29T23:59:58Z";
 
 #[allow(clippy::too_many_arguments)]
-fn var(
+pub(super) fn var(
     name: &'static str,
     value_reference: u32,
     ty: VarType,
@@ -46,7 +46,7 @@ fn var(
 }
 
 /// A small interface covering every kind of variable the project uses.
-fn sample() -> Fmu {
+pub(super) fn sample() -> Fmu {
     use Causality as C;
     use VarType as T;
     use Variability as V;
@@ -279,6 +279,53 @@ fn sample() -> Fmu {
         },
         variables: vars,
     }
+}
+
+/// [`sample`] serving Model Exchange too: two states (`z`, and the output
+/// `x`), their derivatives and two event indicators, as rows 15-19.
+pub(super) fn sample_exchange() -> Fmu {
+    use Causality as C;
+    use VarType as T;
+    use Variability as V;
+    let mut fmu = sample();
+    let local = |name, vr, initial, start, unit| {
+        var(
+            name,
+            vr,
+            T::Real,
+            C::Local,
+            V::Continuous,
+            initial,
+            start,
+            unit,
+        )
+    };
+    let z = local("z", 14, Some(Initial::Exact), Some(0.25), "m");
+    let der_z = Variable {
+        derivative: Some(15),
+        ..local("der(z)", 15, None, None, "")
+    };
+    let der_x = Variable {
+        derivative: Some(10),
+        ..local("der(x)", 16, None, None, "")
+    };
+    let gap = Variable {
+        event_indicator: true,
+        ..local("gap", 17, None, None, "m")
+    };
+    let contact = Variable {
+        event_indicator: true,
+        description: "contact force sign",
+        ..local("contact", 18, None, None, "")
+    };
+    fmu.variables.extend([z, der_z, der_x, gap, contact]);
+    fmu.model_exchange = Some(ModelExchange {
+        model_identifier: "Sample",
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: false,
+        number_of_event_indicators: 2,
+    });
+    fmu
 }
 
 // --- typed view of the XML, for parsing it back ------------------------------
@@ -1387,6 +1434,23 @@ fn dump_sample_for_xsd_check() {
     if let Some(path) = std::env::var_os("MODEL_DESCRIPTION_SAMPLE_XML") {
         std::fs::write(path, sample().to_xml(DATE).unwrap()).unwrap();
     }
+}
+
+/// The FMI 2.0 text of both samples, byte for byte (by its FNV-1a hash):
+/// refactoring the writer, or adding the FMI 3.0 one next to it, must not
+/// change a single byte of the FMI 2.0 file. After a deliberate change of
+/// the FMI 2.0 output, update the hashes (the test prints the new ones).
+#[test]
+fn fmi2_output_is_pinned() {
+    let hash = |fmu: Fmu| {
+        let mut h = Fnv128(FNV128_OFFSET);
+        h.bytes(fmu.to_xml(DATE).unwrap().as_bytes());
+        format!("{:032x}", h.0)
+    };
+    let (co_simulation, exchange) = (hash(sample()), hash(sample_exchange()));
+    println!("sample: {co_simulation}, sample_exchange: {exchange}");
+    assert_eq!(co_simulation, "51ce1dee43b30676d64d5ace67970e37");
+    assert_eq!(exchange, "104c7ac56b8acfa552235e374946657c");
 }
 
 #[test]
