@@ -1,4 +1,7 @@
-//! [`Fmu::to_xml`]: the modelDescription.xml text, written with quick-xml.
+//! [`Fmu::to_xml`]: the FMI 2.0 modelDescription.xml text, written with
+//! quick-xml, and the pieces an FMI 3.0 writer shares with it (the document
+//! frame, the optional root attributes, units, log categories, the default
+//! experiment), which both versions spell alike.
 
 use std::io;
 
@@ -8,7 +11,7 @@ use quick_xml::Writer;
 
 use super::lexical::{is_xs_date_time, naming_convention};
 use super::XmlError;
-use crate::{Fmu, VarType};
+use crate::{DefaultExperiment, Fmu, LogCategory, Unit, VarType};
 
 impl Fmu {
     /// The complete FMI 2.0 modelDescription.xml of this interface (with a
@@ -19,17 +22,9 @@ impl Fmu {
     /// attribute, which makes the output reproducible.
     pub fn to_xml(&self, generation_date_and_time: &str) -> Result<String, XmlError> {
         self.validate()?;
-        if !generation_date_and_time.is_empty() && !is_xs_date_time(generation_date_and_time) {
-            return Err(XmlError::InvalidDateTime {
-                value: generation_date_and_time.to_string(),
-            });
-        }
-        let mut w = Writer::new_with_indent(Vec::with_capacity(64 * 1024), b' ', 2);
-        w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-        self.write_root(&mut w, generation_date_and_time)?;
-        let mut bytes = w.into_inner();
-        bytes.push(b'\n');
-        String::from_utf8(bytes).map_err(|e| XmlError::Write(e.to_string()))
+        document(generation_date_and_time, |w| {
+            self.write_root(w, generation_date_and_time)
+        })
     }
 
     fn write_root(&self, w: &mut Writer<Vec<u8>>, date: &str) -> io::Result<()> {
@@ -39,20 +34,7 @@ impl Fmu {
             ("modelName", self.model_name.into()),
             ("guid", guid),
         ];
-        let optional = [
-            ("description", self.description),
-            ("author", self.author),
-            ("version", self.version),
-            ("generationTool", self.generation_tool),
-            ("generationDateAndTime", date),
-        ];
-        attrs.extend(
-            optional
-                .into_iter()
-                .filter(|(_, v)| !v.is_empty())
-                .map(|(k, v)| (k, v.to_string())),
-        );
-        attrs.push(("variableNamingConvention", naming_convention(self).into()));
+        attrs.extend(self.optional_root_attributes(date));
         let indicators = self
             .model_exchange
             .as_ref()
@@ -102,35 +84,9 @@ impl Fmu {
             ];
             element(w, "CoSimulation", &cs_attrs, true).write_empty()?;
 
-            if !self.units.is_empty() {
-                w.create_element("UnitDefinitions")
-                    .write_inner_content(|w| self.write_units(w))?;
-            }
-            if !self.log_categories.is_empty() {
-                w.create_element("LogCategories").write_inner_content(|w| {
-                    for c in &self.log_categories {
-                        let mut a = vec![("name", c.name.to_string())];
-                        if !c.description.is_empty() {
-                            a.push(("description", c.description.to_string()));
-                        }
-                        element(w, "Category", &a, false).write_empty()?;
-                    }
-                    Ok(())
-                })?;
-            }
-            let de = &self.default_experiment;
-            element(
-                w,
-                "DefaultExperiment",
-                &[
-                    ("startTime", real_str(de.start_time)),
-                    ("stopTime", real_str(de.stop_time)),
-                    ("tolerance", real_str(de.tolerance)),
-                    ("stepSize", real_str(de.step_size)),
-                ],
-                false,
-            )
-            .write_empty()?;
+            write_units(w, &self.units)?;
+            write_log_categories(w, &self.log_categories)?;
+            write_default_experiment(w, &self.default_experiment)?;
             w.create_element("ModelVariables")
                 .write_inner_content(|w| self.write_variables(w))?;
             let outputs = self.output_indices();
@@ -148,42 +104,6 @@ impl Fmu {
             }
             Ok(())
         })?;
-        Ok(())
-    }
-
-    fn write_units(&self, w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-        for u in &self.units {
-            element(w, "Unit", &[("name", u.name.to_string())], false).write_inner_content(
-                |w| {
-                    if let Some(b) = &u.base {
-                        let mut a: Vec<(&str, String)> =
-                            [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
-                                .into_iter()
-                                .filter(|(_, e)| *e != 0)
-                                .map(|(k, e)| (k, e.to_string()))
-                                .collect();
-                        if b.factor != 1.0 {
-                            a.push(("factor", real_str(b.factor)));
-                        }
-                        if b.offset != 0.0 {
-                            a.push(("offset", real_str(b.offset)));
-                        }
-                        element(w, "BaseUnit", &a, false).write_empty()?;
-                    }
-                    for d in &u.display_units {
-                        let mut a = vec![("name", d.name.to_string())];
-                        if d.factor != 1.0 {
-                            a.push(("factor", real_str(d.factor)));
-                        }
-                        if d.offset != 0.0 {
-                            a.push(("offset", real_str(d.offset)));
-                        }
-                        element(w, "DisplayUnit", &a, false).write_empty()?;
-                    }
-                    Ok(())
-                },
-            )?;
-        }
         Ok(())
     }
 
@@ -235,6 +155,131 @@ impl Fmu {
         }
         Ok(())
     }
+
+    /// description, author, version, generationTool and
+    /// generationDateAndTime where not empty, then variableNamingConvention:
+    /// the root attributes after the version and the identity, the same in
+    /// FMI 2.0 and 3.0.
+    pub(super) fn optional_root_attributes(&self, date: &str) -> Vec<(&'static str, String)> {
+        let optional = [
+            ("description", self.description),
+            ("author", self.author),
+            ("version", self.version),
+            ("generationTool", self.generation_tool),
+            ("generationDateAndTime", date),
+        ];
+        let mut attrs: Vec<(&'static str, String)> = optional
+            .into_iter()
+            .filter(|(_, v)| !v.is_empty())
+            .map(|(k, v)| (k, v.to_string()))
+            .collect();
+        attrs.push(("variableNamingConvention", naming_convention(self).into()));
+        attrs
+    }
+}
+
+/// The whole file: the XML declaration, what `root` writes, a final
+/// newline; after checking that `date` is empty or an xs:dateTime.
+pub(super) fn document(
+    date: &str,
+    root: impl FnOnce(&mut Writer<Vec<u8>>) -> io::Result<()>,
+) -> Result<String, XmlError> {
+    if !date.is_empty() && !is_xs_date_time(date) {
+        return Err(XmlError::InvalidDateTime {
+            value: date.to_string(),
+        });
+    }
+    let mut w = Writer::new_with_indent(Vec::with_capacity(64 * 1024), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    root(&mut w)?;
+    let mut bytes = w.into_inner();
+    bytes.push(b'\n');
+    String::from_utf8(bytes).map_err(|e| XmlError::Write(e.to_string()))
+}
+
+/// UnitDefinitions (omitted when there are no units). A unit without a
+/// base unit (non-integer exponents) has no BaseUnit element.
+pub(super) fn write_units(w: &mut Writer<Vec<u8>>, units: &[Unit]) -> io::Result<()> {
+    if units.is_empty() {
+        return Ok(());
+    }
+    w.create_element("UnitDefinitions")
+        .write_inner_content(|w| {
+            for u in units {
+                element(w, "Unit", &[("name", u.name.to_string())], false).write_inner_content(
+                    |w| {
+                        if let Some(b) = &u.base {
+                            let mut a: Vec<(&str, String)> =
+                                [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+                                    .into_iter()
+                                    .filter(|(_, e)| *e != 0)
+                                    .map(|(k, e)| (k, e.to_string()))
+                                    .collect();
+                            if b.factor != 1.0 {
+                                a.push(("factor", real_str(b.factor)));
+                            }
+                            if b.offset != 0.0 {
+                                a.push(("offset", real_str(b.offset)));
+                            }
+                            element(w, "BaseUnit", &a, false).write_empty()?;
+                        }
+                        for d in &u.display_units {
+                            let mut a = vec![("name", d.name.to_string())];
+                            if d.factor != 1.0 {
+                                a.push(("factor", real_str(d.factor)));
+                            }
+                            if d.offset != 0.0 {
+                                a.push(("offset", real_str(d.offset)));
+                            }
+                            element(w, "DisplayUnit", &a, false).write_empty()?;
+                        }
+                        Ok(())
+                    },
+                )?;
+            }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+/// LogCategories (omitted when there are none).
+pub(super) fn write_log_categories(
+    w: &mut Writer<Vec<u8>>,
+    categories: &[LogCategory],
+) -> io::Result<()> {
+    if categories.is_empty() {
+        return Ok(());
+    }
+    w.create_element("LogCategories").write_inner_content(|w| {
+        for c in categories {
+            let mut a = vec![("name", c.name.to_string())];
+            if !c.description.is_empty() {
+                a.push(("description", c.description.to_string()));
+            }
+            element(w, "Category", &a, false).write_empty()?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+pub(super) fn write_default_experiment(
+    w: &mut Writer<Vec<u8>>,
+    de: &DefaultExperiment,
+) -> io::Result<()> {
+    element(
+        w,
+        "DefaultExperiment",
+        &[
+            ("startTime", real_str(de.start_time)),
+            ("stopTime", real_str(de.stop_time)),
+            ("tolerance", real_str(de.tolerance)),
+            ("stepSize", real_str(de.step_size)),
+        ],
+        false,
+    )
+    .write_empty()?;
+    Ok(())
 }
 
 /// One list of the ModelStructure (omitted when empty: the XSD wants at
@@ -254,7 +299,7 @@ fn write_unknowns(w: &mut Writer<Vec<u8>>, list: &str, indices: &[usize]) -> io:
 
 /// A start tag with `attrs` (values are escaped by quick-xml); with
 /// `multiline` every attribute goes on its own line.
-fn element<'w>(
+pub(super) fn element<'w>(
     w: &'w mut Writer<Vec<u8>>,
     name: &'w str,
     attrs: &'w [(&'w str, String)],
@@ -270,7 +315,7 @@ fn element<'w>(
     e
 }
 
-fn bool_str(b: bool) -> String {
+pub(super) fn bool_str(b: bool) -> String {
     if b { "true" } else { "false" }.to_string()
 }
 
@@ -290,6 +335,6 @@ pub(crate) fn real_str(x: f64) -> String {
 }
 
 /// An integral value (checked by validation) without a decimal point.
-fn int_str(x: f64) -> String {
+pub(super) fn int_str(x: f64) -> String {
     (x as i64).to_string()
 }
