@@ -1,10 +1,12 @@
-//! The FMI 2.0 `modelDescription.xml` (co-simulation, and Model Exchange
-//! when an FMU declares it), as Rust data.
+//! The FMI 2.0 and FMI 3.0 `modelDescription.xml` (co-simulation, and Model
+//! Exchange when an FMU declares it), as Rust data.
 //!
 //! A model crate describes its interface once, as an [`Fmu`] value built from
-//! its own variable table; this crate turns that value into the XML file
-//! ([`Fmu::to_xml`]) and into a GUID that changes exactly when the interface
-//! changes ([`Fmu::guid`]). Nothing here knows about any particular model.
+//! its own variable table; this crate turns that value into the FMI 2.0 file
+//! ([`Fmu::to_xml`]), the FMI 3.0 file ([`Fmu::to_xml_fmi3`]) and a GUID
+//! that changes exactly when the interface changes ([`Fmu::guid`]; the FMI
+//! 3.0 instantiationToken is the same string, so one binary checks one
+//! token for both). Nothing here knows about any particular model.
 
 mod xml;
 
@@ -66,9 +68,10 @@ pub struct Variable {
     pub min: Option<f64>,
     pub max: Option<f64>,
     /// For a state derivative: the 1-based ModelVariables index of its
-    /// state (the `derivative` attribute of the Real element). Real and
-    /// continuous only; the derivatives in table order are the state vector
-    /// of Model Exchange.
+    /// state (the `derivative` attribute of the FMI 2.0 Real element; FMI
+    /// 3.0 writes the state's value reference instead). Real and continuous
+    /// only; the derivatives in table order are the state vector of Model
+    /// Exchange.
     pub derivative: Option<usize>,
     /// An event indicator of Model Exchange (FMI 3.0 lists these in
     /// ModelStructure `<EventIndicator>`; FMI 2.0 only counts them).
@@ -233,6 +236,18 @@ impl VarType {
     }
 }
 
+impl VarType {
+    /// The FMI 3.0 element name in ModelVariables: `Float64`, `Int32` or
+    /// `Boolean` (the widths FMI 2.0's Real and Integer have).
+    pub fn as_fmi3_str(self) -> &'static str {
+        match self {
+            VarType::Real => "Float64",
+            VarType::Integer => "Int32",
+            VarType::Boolean => "Boolean",
+        }
+    }
+}
+
 impl Causality {
     /// The attribute value as written in the XML, e.g. `calculatedParameter`.
     pub fn as_str(self) -> &'static str {
@@ -301,12 +316,23 @@ impl Fmu {
         self.indices_where(|v| v.derivative.is_some())
     }
 
+    /// 1-based ModelVariables indices of the event indicators, in table
+    /// order: FMI 3.0's ModelStructure `<EventIndicator>` list, the order
+    /// of fmi3GetEventIndicators.
+    pub fn event_indicator_indices(&self) -> Vec<usize> {
+        self.indices_where(|v| v.event_indicator)
+    }
+
     /// 1-based ModelVariables indices of the `InitialUnknowns` of the
     /// ModelStructure as FMI 2.0 prescribes (section 2.2.8): outputs whose
     /// initial is approx or calculated (explicit or by default), all
     /// calculated parameters, and the continuous states and state
     /// derivatives whose initial is approx or calculated, in table order.
     /// Without derivatives (co-simulation only) the last two are empty.
+    /// FMI 3.0 (section 2.4.8, `<InitialUnknown>`) asks for the same set
+    /// here, as this crate has no clocked variables; event indicators are
+    /// never in it (they are local and neither states nor derivatives,
+    /// [`Fmu::validate_fmi3`]).
     pub fn initial_unknown_indices(&self) -> Vec<usize> {
         let states: Vec<usize> = self.variables.iter().filter_map(|v| v.derivative).collect();
         let unknown_initial = |v: &Variable| {

@@ -5,8 +5,8 @@ use std::io;
 
 use crate::{Causality, Initial, VarType, Variability};
 
-/// Why an [`Fmu`](crate::Fmu) cannot be written as a valid FMI 2.0
-/// modelDescription.xml.
+/// Why an [`Fmu`](crate::Fmu) cannot be written as a valid FMI 2.0 (or,
+/// for the variants that say so, FMI 3.0) modelDescription.xml.
 ///
 /// Every variable-level variant names the variable (`variable`); the
 /// `Display` text is a complete sentence suitable for an error message.
@@ -67,6 +67,21 @@ pub enum XmlError {
     InvalidDerivative { variable: String, reason: String },
     /// More than one variable has causality="independent".
     MultipleIndependent { variable: String, other: String },
+    /// FMI 3.0 only: no variable has causality="independent" (FMI 3.0
+    /// wants exactly one).
+    MissingIndependent,
+    /// FMI 3.0 only: a continuous state (the variable a `derivative`
+    /// names) that is neither local nor an output.
+    InvalidState {
+        variable: String,
+        causality: Causality,
+    },
+    /// FMI 3.0 only: an event indicator that is not a local continuous
+    /// Real, or that is a state or a state derivative.
+    InvalidEventIndicator { variable: String, reason: String },
+    /// FMI 3.0 only: the ModelExchange element declares a number of event
+    /// indicators other than the number of event-indicator variables.
+    EventIndicatorCount { declared: usize, variables: usize },
     /// A UnitDefinitions entry is malformed (empty or duplicate name,
     /// duplicate display unit, factor zero or not finite ...).
     InvalidUnit { unit: String, reason: String },
@@ -177,6 +192,33 @@ impl fmt::Display for XmlError {
             MultipleIndependent { variable, other } => write!(
                 f,
                 "variable `{variable}`: a second independent variable (`{other}` is one already)"
+            ),
+            MissingIndependent => write!(
+                f,
+                "no variable has causality=\"independent\" (FMI 3.0 wants exactly one)"
+            ),
+            InvalidState {
+                variable,
+                causality,
+            } => write!(
+                f,
+                "variable `{variable}`: a continuous state with causality=\"{}\" (FMI 3.0 \
+                 wants a state local or output)",
+                causality.as_str()
+            ),
+            InvalidEventIndicator { variable, reason } => {
+                write!(
+                    f,
+                    "variable `{variable}`: invalid event indicator: {reason}"
+                )
+            }
+            EventIndicatorCount {
+                declared,
+                variables,
+            } => write!(
+                f,
+                "ModelExchange declares {declared} event indicators, but {variables} \
+                 variables are marked as event indicators"
             ),
             InvalidUnit { unit, reason } => write!(f, "unit `{unit}`: {reason}"),
             InvalidLogCategory { category, reason } => {
