@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! cargo xtask bundle [NAME...] [-- CARGO_ARGS...]   build and pack target/fmu/<id>.fmu and target/fmu/<id>/
-//! cargo xtask md [NAME]                             print modelDescription.xml to stdout
+//!                                                   (FMI 2.0), target/fmu/fmi3/<id>.fmu and target/fmu/fmi3/<id>/
+//! cargo xtask md [NAME]                             print modelDescription.xml (FMI 2.0) to stdout
 //! cargo xtask list                                  list the FMUs this xtask knows
 //! ```
 //!
@@ -12,6 +13,7 @@
 //! when set (reproducible archives).
 
 mod error;
+mod fmi;
 mod package;
 mod utc;
 
@@ -22,6 +24,7 @@ use std::process::{Command, ExitCode};
 use model_description::Fmu;
 
 use error::{bail, Context, Result};
+use fmi::FmiVersion;
 use utc::Utc;
 
 /// One FMU built by this workspace. Adding an FMU is one entry in [`FMUS`].
@@ -55,9 +58,11 @@ usage: cargo xtask <command>
 
 commands:
   bundle [NAME...] [-- CARGO_ARGS...]
-        build the release cdylib(s) and write target/fmu/<modelIdentifier>.fmu
-        and the extracted copy target/fmu/<modelIdentifier>/ (CARGO_ARGS are
-        passed to `cargo build`, e.g. -- --offline)
+        build the release cdylib(s) and write, with the same binary in both,
+        the FMI 2.0 FMU target/fmu/<modelIdentifier>.fmu and the FMI 3.0 FMU
+        target/fmu/fmi3/<modelIdentifier>.fmu, each with its extracted copy
+        (target/fmu/<modelIdentifier>/, target/fmu/fmi3/<modelIdentifier>/);
+        CARGO_ARGS are passed to `cargo build`, e.g. -- --offline
   md [NAME]
         print the modelDescription.xml to stdout
   list
@@ -111,7 +116,7 @@ fn run(args: &[OsString]) -> Result<()> {
                 bail!("`md` takes at most one NAME");
             }
             let selected = select(names)?;
-            print_md(selected[0])
+            print_md(selected[0], FmiVersion::Fmi2)
         }
         "list" => {
             for f in FMUS {
@@ -160,20 +165,22 @@ fn select(names: &[String]) -> Result<Vec<&'static FmuCrate>> {
     Ok(selected)
 }
 
-/// The interface of `f` as XML, with a message naming the FMU on failure.
-fn model_description_xml(f: &FmuCrate, date: &str) -> Result<(Fmu, String)> {
+/// The interface of `f` as XML of `version`, with a message naming the
+/// FMU on failure.
+fn model_description_xml(f: &FmuCrate, version: FmiVersion, date: &str) -> Result<String> {
     let fmu = (f.describe)();
-    let xml = fmu.to_xml(date).with_context(|| {
+    version.xml(&fmu, date).with_context(|| {
         format!(
-            "the interface of `{}` (package `{}`) is not a valid FMI 2.0 model description",
-            fmu.co_simulation.model_identifier, f.package
+            "the interface of `{}` (package `{}`) is not a valid {} model description",
+            fmu.co_simulation.model_identifier,
+            f.package,
+            version.name()
         )
-    })?;
-    Ok((fmu, xml))
+    })
 }
 
-fn print_md(f: &FmuCrate) -> Result<()> {
-    let (_, xml) = model_description_xml(f, &Utc::now().xs_date_time())?;
+fn print_md(f: &FmuCrate, version: FmiVersion) -> Result<()> {
+    let xml = model_description_xml(f, version, &Utc::now().xs_date_time())?;
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     out.write_all(xml.as_bytes())
@@ -240,65 +247,90 @@ fn cargo_build(root: &Path, target: &Path, selected: &[&FmuCrate], extra: &[Stri
 fn bundle(selected: &[&FmuCrate], cargo_args: &[String]) -> Result<()> {
     let root = workspace_root();
     let target = target_dir(&root)?;
-    let platform = package::fmi_platform()?;
-    // Check every interface before spending time on the build.
+    let platforms = FmiVersion::ALL.map(|v| v.platform().map(|p| (v, p)));
+    let platforms: Vec<(FmiVersion, &str)> = platforms.into_iter().collect::<Result<_>>()?;
+    // Check every interface, in every version, before spending time on the build.
     let now = Utc::now();
     let date = now.xs_date_time();
-    let described: Vec<(Fmu, String)> = selected
+    let described: Vec<(Fmu, Vec<String>)> = selected
         .iter()
-        .map(|f| model_description_xml(f, &date))
+        .map(|f| {
+            let xmls = FmiVersion::ALL
+                .iter()
+                .map(|&v| model_description_xml(f, v, &date))
+                .collect::<Result<_>>()?;
+            Ok(((f.describe)(), xmls))
+        })
         .collect::<Result<_>>()?;
     cargo_build(&root, &target, selected, cargo_args)?;
 
-    let out_dir = target.join("fmu");
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
-    for (f, (fmu, xml)) in selected.iter().zip(&described) {
+    let fmu_dir = target.join("fmu");
+    for (f, (fmu, xmls)) in selected.iter().zip(&described) {
         let id = fmu.co_simulation.model_identifier;
         let lib_path = target
             .join("release")
             .join(package::cargo_library_file(f.lib_stem));
         let binary = package::read_library(&lib_path, f.package)?;
-        let missing = package::missing_exports(&binary);
-        if missing.len() == package::FMI2_CS_FUNCTIONS.len() {
+        check_exports(&binary, &lib_path, f.package)?;
+        for (&(version, platform), xml) in platforms.iter().zip(xmls) {
+            let out_dir = version.out_dir(&fmu_dir);
+            std::fs::create_dir_all(&out_dir)
+                .with_context(|| format!("creating {}", out_dir.display()))?;
+            let fmu_path = out_dir.join(format!("{id}.fmu"));
+            package::write_fmu(
+                &fmu_path,
+                &package::Contents {
+                    model_identifier: id,
+                    model_description_xml: xml,
+                    platform,
+                    binary: &binary,
+                },
+                now,
+            )?;
+            let folder = out_dir.join(id);
+            package::extract(&fmu_path, &folder)?;
+            let size = std::fs::metadata(&fmu_path).map(|m| m.len()).unwrap_or(0);
+            eprintln!(
+                "fmu_build: wrote {} ({}, {} KiB, guid {}, {} variables, binaries/{platform}/{}) \
+                 and {}/",
+                fmu_path.display(),
+                version.name(),
+                size.div_ceil(1024),
+                fmu.guid(),
+                fmu.variables.len(),
+                package::fmu_binary_file(id),
+                folder.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Every common and co-simulation function of both versions must be
+/// exported: a master of either version resolves them when it loads the
+/// binary, so an FMU with one missing cannot be used at all.
+fn check_exports(binary: &[u8], lib_path: &Path, package: &str) -> Result<()> {
+    for version in FmiVersion::ALL {
+        let functions = version.functions();
+        let missing = package::missing_exports(binary, functions);
+        if missing.len() == functions.len() {
             bail!(
-                "{} exports none of the FMI 2.0 functions (is the FMI layer of package `{}` \
+                "{} exports none of the {} functions (is the FMI layer of package `{package}` \
                  compiled in, with #[no_mangle] extern \"C\" functions?)",
                 lib_path.display(),
-                f.package
+                version.name()
             );
         }
         if !missing.is_empty() {
             bail!(
-                "{} does not export {} of the FMI 2.0 co-simulation functions, so masters \
+                "{} does not export {} of the {} co-simulation functions, so masters \
                  cannot load it: {}",
                 lib_path.display(),
                 missing.len(),
+                version.name(),
                 missing.join(", ")
             );
         }
-        let fmu_path = out_dir.join(format!("{id}.fmu"));
-        package::write_fmu(
-            &fmu_path,
-            &package::Contents {
-                model_identifier: id,
-                model_description_xml: xml,
-                platform,
-                binary: &binary,
-            },
-            now,
-        )?;
-        let folder = out_dir.join(id);
-        package::extract(&fmu_path, &folder)?;
-        let size = std::fs::metadata(&fmu_path).map(|m| m.len()).unwrap_or(0);
-        eprintln!(
-            "fmu_build: wrote {} ({} KiB, guid {}, {} variables, binaries/{platform}/{}) and {}/",
-            fmu_path.display(),
-            size.div_ceil(1024),
-            fmu.guid(),
-            fmu.variables.len(),
-            package::fmu_binary_file(id),
-            folder.display()
-        );
     }
     Ok(())
 }
@@ -315,14 +347,23 @@ mod tests {
     fn every_fmu_of_the_table_is_valid_and_unique() {
         let mut ids = Vec::new();
         for f in FMUS {
-            let (fmu, xml) =
-                model_description_xml(f, "2024-01-01T00:00:00Z").unwrap_or_else(|e| panic!("{e}"));
-            assert!(xml.contains(&format!(
-                "modelIdentifier=\"{}\"",
-                fmu.co_simulation.model_identifier
-            )));
+            let fmu = (f.describe)();
+            let id = fmu.co_simulation.model_identifier;
+            for version in FmiVersion::ALL {
+                let xml = model_description_xml(f, version, "2024-01-01T00:00:00Z")
+                    .unwrap_or_else(|e| panic!("{e}"));
+                assert!(xml.contains(&format!("modelIdentifier=\"{id}\"")));
+            }
+            let fmi3 = model_description_xml(f, FmiVersion::Fmi3, "").unwrap();
+            assert!(
+                fmi3.contains(&format!("instantiationToken=\"{}\"", fmu.guid())),
+                "{id}: the FMI 3.0 token is the FMI 2.0 guid"
+            );
             assert_eq!((f.describe)().guid(), fmu.guid(), "guid is deterministic");
-            ids.push(fmu.co_simulation.model_identifier.to_ascii_lowercase());
+            // target/fmu/fmi3 holds the FMI 3.0 FMUs, target/fmu/<id> the
+            // extracted FMI 2.0 ones: they must not meet
+            assert!(!id.eq_ignore_ascii_case("fmi3"), "{id}");
+            ids.push(id.to_ascii_lowercase());
         }
         let n = ids.len();
         ids.sort();
@@ -362,6 +403,43 @@ mod tests {
             assert!(e.chain()[0].contains(msg), "{a:?}: {e}");
         }
         run(&os(&["help"])).unwrap();
+    }
+
+    #[test]
+    fn both_versions_must_be_exported() {
+        let library = |versions: &[FmiVersion]| -> Vec<u8> {
+            let mut b = b"\x7fELF".to_vec();
+            for f in versions.iter().flat_map(|v| v.functions()) {
+                b.extend_from_slice(f.as_bytes());
+                b.push(0);
+            }
+            b
+        };
+        let path = Path::new("libx.so");
+        check_exports(&library(&FmiVersion::ALL), path, "x").unwrap();
+        let e = check_exports(&library(&[FmiVersion::Fmi2]), path, "x").unwrap_err();
+        assert!(
+            e.chain()[0].contains("none of the FMI 3.0 functions"),
+            "{e}"
+        );
+        let e = check_exports(&library(&[FmiVersion::Fmi3]), path, "x").unwrap_err();
+        assert!(
+            e.chain()[0].contains("none of the FMI 2.0 functions"),
+            "{e}"
+        );
+        let mut partial = library(&FmiVersion::ALL);
+        let at = partial
+            .windows(11)
+            .position(|w| w == b"fmi3DoStep\0")
+            .unwrap();
+        partial[at + 10] = b' ';
+        let e = check_exports(&partial, path, "x").unwrap_err();
+        assert!(
+            e.chain()[0].ends_with(
+                "FMI 3.0 co-simulation functions, so masters cannot load it: fmi3DoStep"
+            ),
+            "{e}"
+        );
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! The FMU archive: platform folder, export check, zip writing and the
-//! extracted copy.
+//! The FMU archive: export check, zip writing and the extracted copy (what
+//! differs between FMI versions is in [`crate::fmi`]).
 
 use std::collections::HashSet;
 use std::fs;
@@ -11,26 +11,6 @@ use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
 use crate::error::{bail, Context, Result};
 use crate::utc::Utc;
-
-/// The FMI 2.0 platform folder under `binaries/` for the machine this runs
-/// on (the cdylib is built for the host).
-pub fn fmi_platform() -> Result<&'static str> {
-    platform_for(std::env::consts::OS, std::env::consts::ARCH)
-}
-
-fn platform_for(os: &str, arch: &str) -> Result<&'static str> {
-    Ok(match (os, arch) {
-        ("linux", "x86_64") => "linux64",
-        ("linux", "x86") => "linux32",
-        ("macos", "x86_64" | "aarch64") => "darwin64",
-        ("windows", "x86_64") => "win64",
-        ("windows", "x86") => "win32",
-        _ => bail!(
-            "FMI 2.0 defines no binaries/ folder for {os}/{arch} \
-             (only linux32/64, darwin64, win32/64)"
-        ),
-    })
-}
 
 /// The file cargo writes for the cdylib whose lib name is `stem`:
 /// `libfullcar.so`, `libfullcar.dylib` or `fullcar.dll`.
@@ -47,45 +27,6 @@ pub fn fmu_binary_file(model_identifier: &str) -> String {
     format!("{model_identifier}{}", std::env::consts::DLL_SUFFIX)
 }
 
-/// Every function of the FMI 2.0 common and co-simulation API: masters
-/// such as FMPy resolve all of them when loading the binary.
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 /// The FMI functions whose NUL-terminated names do not occur in `binary`.
 ///
 /// A cheap stand-in for reading the dynamic symbol table: an exported
@@ -93,10 +34,10 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
 /// `.dynstr`, Mach-O with a leading `_`, PE export names), while Rust
 /// string literals such as log messages are not NUL-terminated. So a
 /// missing name is certainly not exported; a present one almost surely is.
-pub fn missing_exports(binary: &[u8]) -> Vec<&'static str> {
+pub fn missing_exports(binary: &[u8], functions: &[&'static str]) -> Vec<&'static str> {
     let mut found: HashSet<&[u8]> = HashSet::new();
     let mut i = 0;
-    while let Some(off) = find(&binary[i..], b"fmi2") {
+    while let Some(off) = find(&binary[i..], b"fmi") {
         let start = i + off;
         let len = binary[start..]
             .iter()
@@ -108,8 +49,9 @@ pub fn missing_exports(binary: &[u8]) -> Vec<&'static str> {
         }
         i = end.max(start + 1);
     }
-    FMI2_CS_FUNCTIONS
-        .into_iter()
+    functions
+        .iter()
+        .copied()
         .filter(|f| !found.contains(f.as_bytes()))
         .collect()
 }
@@ -265,6 +207,7 @@ pub fn read_library(path: &Path, package: &str) -> Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::{FMI2_CS_FUNCTIONS, FMI3_CS_FUNCTIONS};
 
     fn temp_dir(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("fmu_build-test-{}-{tag}", std::process::id()));
@@ -283,13 +226,8 @@ mod tests {
     }
 
     #[test]
-    fn platforms() {
-        assert_eq!(platform_for("linux", "x86_64").unwrap(), "linux64");
-        assert_eq!(platform_for("macos", "aarch64").unwrap(), "darwin64");
-        assert_eq!(platform_for("windows", "x86_64").unwrap(), "win64");
-        assert!(platform_for("linux", "riscv64").is_err());
+    fn library_names() {
         if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
-            assert_eq!(fmi_platform().unwrap(), "linux64");
             assert_eq!(cargo_library_file("fullcar"), "libfullcar.so");
             assert_eq!(fmu_binary_file("FullCar"), "FullCar.so");
         }
@@ -297,15 +235,24 @@ mod tests {
 
     #[test]
     fn export_check() {
-        assert!(missing_exports(&fake_library()).is_empty());
+        let all = &FMI2_CS_FUNCTIONS;
+        assert!(missing_exports(&fake_library(), all).is_empty());
         let mut lib = fake_library();
         // Without its terminating NUL the name is not a symbol.
         let pos = find(&lib, b"fmi2CancelStep\0").unwrap();
         lib[pos + "fmi2CancelStep".len()] = b' ';
-        assert_eq!(missing_exports(&lib), ["fmi2CancelStep"]);
+        assert_eq!(missing_exports(&lib, all), ["fmi2CancelStep"]);
         // A log message without NUL does not count.
-        assert_eq!(missing_exports(b"fmi2DoStep: bad step").len(), 34);
-        assert_eq!(missing_exports(b"").len(), 34);
+        assert_eq!(missing_exports(b"fmi2DoStep: bad step", all).len(), 34);
+        assert_eq!(missing_exports(b"", all).len(), 34);
+        // The FMI 3.0 names are told apart from the FMI 2.0 ones.
+        let fmi3 = &FMI3_CS_FUNCTIONS;
+        assert_eq!(missing_exports(&fake_library(), fmi3).len(), fmi3.len());
+        let mut both = fake_library();
+        both.extend_from_slice(b"_fmi3DoStep\0fmi3GetFloat64\0");
+        let missing = missing_exports(&both, fmi3);
+        assert_eq!(missing.len(), fmi3.len() - 2);
+        assert!(!missing.contains(&"fmi3DoStep") && !missing.contains(&"fmi3GetFloat64"));
     }
 
     #[test]
