@@ -3,7 +3,7 @@
 //! ```text
 //! cargo xtask bundle [NAME...] [-- CARGO_ARGS...]   build and pack target/fmu/<id>.fmu and target/fmu/<id>/
 //!                                                   (FMI 2.0), target/fmu/fmi3/<id>.fmu and target/fmu/fmi3/<id>/
-//! cargo xtask md [NAME]                             print modelDescription.xml (FMI 2.0) to stdout
+//! cargo xtask md [NAME] [--fmi3]                    print modelDescription.xml (FMI 2.0, or 3.0) to stdout
 //! cargo xtask list                                  list the FMUs this xtask knows
 //! ```
 //!
@@ -63,8 +63,8 @@ commands:
         target/fmu/fmi3/<modelIdentifier>.fmu, each with its extracted copy
         (target/fmu/<modelIdentifier>/, target/fmu/fmi3/<modelIdentifier>/);
         CARGO_ARGS are passed to `cargo build`, e.g. -- --offline
-  md [NAME]
-        print the modelDescription.xml to stdout
+  md [NAME] [--fmi3]
+        print the modelDescription.xml to stdout (FMI 2.0; FMI 3.0 with --fmi3)
   list
         list the FMUs: modelIdentifier, package, guid
 
@@ -98,25 +98,33 @@ fn run(args: &[OsString]) -> Result<()> {
             bail!("no command given");
         }
     };
-    let (names, cargo_args) = match rest.iter().position(|a| a == "--") {
+    let (words, cargo_args) = match rest.iter().position(|a| a == "--") {
         Some(i) => (&rest[..i], &rest[i + 1..]),
         None => (rest, &[][..]),
     };
-    if let Some(flag) = names.iter().find(|a| a.starts_with('-')) {
-        if flag == "-h" || flag == "--help" {
-            println!("{USAGE}");
-            return Ok(());
-        }
+    let (flags, names): (Vec<String>, Vec<String>) =
+        words.iter().cloned().partition(|a| a.starts_with('-'));
+    if flags.iter().any(|f| f == "-h" || f == "--help") {
+        println!("{USAGE}");
+        return Ok(());
+    }
+    let fmi3 = command == "md" && flags.iter().any(|f| f == "--fmi3");
+    if let Some(flag) = flags.iter().find(|f| !(fmi3 && *f == "--fmi3")) {
         bail!("unknown option `{flag}` (try `cargo xtask help`)");
     }
     match command {
-        "bundle" => bundle(&select(names)?, cargo_args),
+        "bundle" => bundle(&select(&names)?, cargo_args),
         "md" => {
             if names.len() > 1 || !cargo_args.is_empty() {
                 bail!("`md` takes at most one NAME");
             }
-            let selected = select(names)?;
-            print_md(selected[0], FmiVersion::Fmi2)
+            let selected = select(&names)?;
+            let version = if fmi3 {
+                FmiVersion::Fmi3
+            } else {
+                FmiVersion::Fmi2
+            };
+            print_md(selected[0], version)
         }
         "list" => {
             for f in FMUS {
@@ -393,6 +401,12 @@ mod tests {
             (&[][..], "no command given"),
             (&["frobnicate"][..], "unknown command `frobnicate`"),
             (&["bundle", "--fast"][..], "unknown option `--fast`"),
+            (&["bundle", "--fmi3"][..], "unknown option `--fmi3`"),
+            (&["md", "--fmi3", "--fmi2"][..], "unknown option `--fmi2`"),
+            (
+                &["md", "--fmi3", "A", "B"][..],
+                "`md` takes at most one NAME",
+            ),
             (
                 &["md", "FullCar", "FullCar"][..],
                 "`md` takes at most one NAME",
@@ -403,6 +417,9 @@ mod tests {
             assert!(e.chain()[0].contains(msg), "{a:?}: {e}");
         }
         run(&os(&["help"])).unwrap();
+        // the flag may stand before or after the NAME
+        run(&os(&["md", "--fmi3", "Road"])).unwrap();
+        run(&os(&["md", "Road", "--fmi3"])).unwrap();
     }
 
     #[test]
