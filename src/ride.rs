@@ -57,7 +57,19 @@ impl Section {
     fn eval(&self, z: &[f64], u: f64, dz: &mut [f64]) -> f64 {
         dz[0] = self.w * z[1];
         dz[1] = self.w * (u - z[0] - z[1] * self.inv_q);
-        self.c1 * z[0] + self.c2 * z[1] + self.d * u
+        // the terms of a zero coefficient left out (they are known when the
+        // filter is a constant): the output of a section without direct
+        // feedthrough then waits for its states only, not for its input,
+        // which shortens the chain from u through the cascade (the sum is
+        // the same to the bit: x + 0 u = x for finite u)
+        let mut y = if self.c1 == 1.0 { z[0] } else { self.c1 * z[0] };
+        if self.c2 != 0.0 {
+            y += self.c2 * z[1];
+        }
+        if self.d != 0.0 {
+            y += self.d * u;
+        }
+        y
     }
 }
 
