@@ -21,6 +21,10 @@ pub(super) struct Stepper<const N: usize> {
     ode: Dopri5<N>,
     /// the kinematics at `ode.y()`, when known
     kin: Option<Kinematics>,
+    /// the kinematics at the start of the last step (`ode.step_start_state()`),
+    /// when known: those of the state before it, which the tracking of
+    /// `defl_max_*` reads at every step (`wheels.rs`)
+    kin_start: Option<Kinematics>,
     /// work of the fixed-step RK4 (evaluations, steps)
     rk4: Counters,
 }
@@ -42,6 +46,7 @@ impl<const N: usize> Stepper<N> {
         Stepper {
             ode: Dopri5::new(tol, abs_tolerances::<N>(tol), weight),
             kin: None,
+            kin_start: None,
             rk4: Counters::default(),
         }
     }
@@ -51,9 +56,11 @@ impl<const N: usize> Stepper<N> {
     #[inline]
     fn keep(&mut self, step: &Result<Step, SolverError>, plant: &Plant<N>) {
         match step {
-            Ok(s) if s.h > 0.0 => self.kin = plant.last.get(),
+            Ok(s) if s.h > 0.0 => {
+                self.kin_start = std::mem::replace(&mut self.kin, plant.last.get())
+            }
             Ok(_) => {}
-            Err(_) => self.kin = None,
+            Err(_) => (self.kin, self.kin_start) = (None, None),
         }
     }
 
@@ -89,19 +96,21 @@ impl<const N: usize> Stepper<N> {
     /// Rolls the last step back (see [`Dopri5::undo_last_step`]).
     pub(super) fn undo(&mut self) {
         self.ode.undo_last_step();
-        self.kin = None;
+        // back at the step's start, whose kinematics are known; the step
+        // before it is not the last step any more
+        self.kin = self.kin_start.take();
     }
 
     /// Restarts at (t, y).
     pub(super) fn restart(&mut self, t: f64, y: [f64; N]) {
         self.ode.restart(t, y);
-        self.kin = None;
+        (self.kin, self.kin_start) = (None, None);
     }
 
     /// Restarts at (t, y) with f(t, y) known.
     pub(super) fn restart_with(&mut self, t: f64, y: [f64; N], f: [f64; N]) {
         self.ode.restart_with(t, y, f);
-        self.kin = None;
+        (self.kin, self.kin_start) = (None, None);
     }
 
     /// Proposes the size of the next step.
@@ -137,6 +146,17 @@ impl<const N: usize> Stepper<N> {
         );
         self.kin
             .unwrap_or_else(|| car.kinematics(&self.ode.y()[..NX]))
+    }
+
+    /// The kinematics at the start of the last step.
+    #[inline]
+    pub(super) fn kin_start(&self, car: &Car) -> Kinematics {
+        let x = &self.ode.step_start_state()[..NX];
+        debug_assert!(
+            self.kin_start.is_none_or(|k| k == car.kinematics(x)),
+            "kinematics kept for another step's start"
+        );
+        self.kin_start.unwrap_or_else(|| car.kinematics(x))
     }
 
     /// One fixed RK4 step of `h` towards `limit` (landing on it when within
@@ -191,6 +211,7 @@ impl<const N: usize> Stepper<N> {
         Ok(Stepper {
             ode,
             kin: None,
+            kin_start: None,
             rk4,
         })
     }

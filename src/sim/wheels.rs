@@ -190,7 +190,7 @@ impl<const N: usize> Run<N> {
             }
         }
         if rides(N) {
-            self.track_deflection(w, (sa, x_a), (sb, x_b), b == ode.t());
+            self.track_deflection(w, (sa, x_a), (sb, x_b), (a == t0, b == ode.t()));
         }
     }
 
@@ -207,7 +207,7 @@ impl<const N: usize> Run<N> {
         w: &mut Wheels,
         a: (f64, &[f64; N]),
         b: (f64, &[f64; N]),
-        at_end: bool,
+        (at_start, at_end): (bool, bool),
     ) {
         let ode = &*self.stepper;
         let (x_a, x_b): (&[f64; NX], &[f64; NX]) =
@@ -223,8 +223,13 @@ impl<const N: usize> Run<N> {
         let wt = self.car.rate_weights(kin.cos_theta, kin.cos_phi);
         // the signs at the ends from u-dot_j itself, with the cosines of
         // each end: a step's end and the next one's start must agree, or a
-        // reversal on the boundary between them is lost
-        let du_a = self.car.kinematics(x_a).du;
+        // reversal on the boundary between them is lost (at the step's
+        // start they are known too: the kinematics of the step before)
+        let du_a = if at_start {
+            self.stepper.kin_start(&self.car).du
+        } else {
+            self.car.kinematics(x_a).du
+        };
         let mut polys = None;
         for (j, wt_j) in wt.iter().enumerate() {
             let (r_a, r_b) = (du_a[j], kin.du[j]);
