@@ -8,6 +8,7 @@
 
 #![allow(dead_code)] // not every test binary uses every helper
 
+pub mod fmi3;
 pub mod helpers;
 pub mod me;
 
@@ -75,7 +76,7 @@ macro_rules! fmi_functions {
         pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($name)),*];
 
         impl Fns {
-            fn resolve(handle: *mut c_void) -> Result<Fns, String> {
+            pub fn resolve(handle: *mut c_void) -> Result<Fns, String> {
                 Ok(Fns {
                     $($name: {
                         let p = symbol(handle, stringify!($name))?;
