@@ -2,7 +2,8 @@
 //! through dlopen, as a C master would: normal runs, every kind of refused call,
 //! a failed step, FMU states (kept, freed, serialized, corrupted), reset,
 //! several instances and threads, and a Model Exchange run with its events,
-//! refused calls and FMU states. Meant for `tools/valgrind.sh` (memcheck),
+//! refused calls and FMU states; then the same through the FMI 3.0 functions
+//! (examples/api_driver/fmi3.rs). Meant for `tools/valgrind.sh` (memcheck),
 //! so it is short: a few seconds of simulated time.
 //!
 //! cargo build --release --lib --example api_driver
@@ -10,6 +11,8 @@
 
 #[path = "../tests/common/mod.rs"]
 mod common;
+#[path = "api_driver/fmi3.rs"]
+mod fmi3_part;
 
 use common::helpers::*;
 use common::*;
@@ -25,6 +28,7 @@ fn main() {
     instantiate_failures(&mut calls);
     threads(&mut calls);
     model_exchange(&mut calls);
+    fmi3_part::all(&mut calls);
     println!(
         "api_driver: {} ({} FMI functions), {calls} doSteps and instantiations checked, {:.2?}",
         lib().path.display(),

@@ -97,3 +97,48 @@ fn panics_on_several_threads_are_each_caught() {
         assert!(finite);
     }
 }
+
+/// The same probe in fmi3DoStep: fmi3Fatal, a message with that status at the
+/// instance's logMessage callback, no unwind into the importer; the instance
+/// refuses to go on and can be freed; the other FMI 3.0 instances run on.
+#[test]
+fn panic_in_fmi3_do_step_is_fatal_and_contained() {
+    use common::fmi3::*;
+    let bystander = Fmu3::cs("bystander3");
+    bystander.initialize();
+    let t = bystander.run_h(0.0, H, 100);
+
+    let probe = Fmu3::cs("panic-probe");
+    probe.initialize();
+    probe.sink().clear();
+    let (s, _) = probe.do_step(0.0, H);
+    let msgs = probe.sink().take();
+    assert_eq!(
+        s, FATAL,
+        "fmi3DoStep of the panic-probe instance: fmi3Fatal (4); {msgs:#?}"
+    );
+    assert!(
+        msgs.iter()
+            .any(|m| m.status == FATAL && m.mentions(&["fmi3DoStep", "panic-probe"])),
+        "an fmi3Fatal message naming fmi3DoStep: {msgs:#?}"
+    );
+    let (again, _) = probe.do_step(0.0, H);
+    assert!(
+        again == ERROR || again == FATAL,
+        "a second fmi3DoStep: {again}"
+    );
+    let (s, v) = probe.get_f64(&[vr("z_s")]);
+    assert!(
+        s != OK || v[0].is_finite(),
+        "fmi3GetFloat64 after the panic: {s} {v:?}"
+    );
+    drop(probe); // fmi3FreeInstance after the panic
+
+    bystander.run_h(t, H, 100);
+    let lone = Fmu3::cs("lone3");
+    lone.initialize();
+    let t = lone.run_h(0.0, H, 100);
+    lone.run_h(t, H, 100);
+    assert_eq!(bystander.real("z_s").to_bits(), lone.real("z_s").to_bits());
+    assert!(stray3().lock().unwrap().is_empty());
+}
