@@ -92,6 +92,9 @@ pub struct Env3 {
 }
 
 impl Env3 {
+    /// Not inlined, so that tools/valgrind.supp's harness-live-sinks-set (which names
+    /// `common::*Env*::new`) covers this set too.
+    #[inline(never)]
     pub fn new() -> Env3 {
         let sink = Arc::new(Sink3::default());
         live3()
