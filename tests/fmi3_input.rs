@@ -223,12 +223,17 @@ fn unknown_and_mistyped_value_references_are_refused_with_their_names() {
     refused(&fmu, &["fmi3SetFloat64", "unknown value reference"], || {
         fmu.set_f64(&[vr("road_in_fl"), 99_999], &[0.0, 0.0])
     });
-    refused(&fmu, &["fmi3GetInt32", "z_s"], || {
-        fmu.get_i32(&[vr("z_s")]).0
-    });
-    refused(&fmu, &["fmi3GetFloat64", "road_mode"], || {
-        fmu.get_f64(&[vr("road_mode")]).0
-    });
+    // named with FMI 3.0's type names
+    refused(
+        &fmu,
+        &["fmi3GetInt32", "(z_s) is not of type Int32"],
+        || fmu.get_i32(&[vr("z_s")]).0,
+    );
+    refused(
+        &fmu,
+        &["fmi3GetFloat64", "(road_mode) is not of type Float64"],
+        || fmu.get_f64(&[vr("road_mode")]).0,
+    );
     refused(&fmu, &["fmi3SetBoolean", "z_s"], || {
         fmu.set_bool(&[vr("z_s")], &[true])
     });

@@ -45,7 +45,20 @@ fn get_as<M: Model, T: Copy>(
         let vrs = slice(vr, n_vr, "valueReferences")?;
         let out = slice_mut(values, n_values, "values")?;
         inst.get_values_with(ty, vrs, |i, x| out[i] = conv(x))
+            .map_err(in_fmi3_types)
     })
+}
+
+/// A type mismatch named with FMI 3.0's type names (the table's are FMI
+/// 2.0's).
+fn in_fmi3_types(e: FmiError) -> FmiError {
+    match e {
+        FmiError::WrongType { vr, name, want } => FmiError::Invalid(format!(
+            "value reference {vr} ({name}) is not of type {}",
+            type_name(want)
+        )),
+        e => e,
+    }
 }
 
 fn set_as<M: Model, T: Copy>(
@@ -63,6 +76,7 @@ fn set_as<M: Model, T: Copy>(
         let vrs = slice(vr, n_vr, "valueReferences")?;
         let vals = slice(values, n_values, "values")?;
         inst.set_values_with(ty, vrs, |i| conv(vals[i]))
+            .map_err(in_fmi3_types)
     })
 }
 
