@@ -67,7 +67,7 @@ fn call<M: Model>(
     mask: u32,
     f: impl FnOnce(&mut Handle<M>) -> FmiResult,
 ) -> Status {
-    call_with_status(c, func, mask, |h| f(h).map(|()| OK))
+    call_checked(c, func, None, mask, |h| f(h).map(|()| OK))
 }
 
 /// [`call`] for a function of one kind of instance only (fmi2DoStep,
@@ -80,17 +80,6 @@ pub(crate) fn call_only<M: Model>(
     f: impl FnOnce(&mut Handle<M>) -> FmiResult,
 ) -> Status {
     call_checked(c, func, Some(kind), mask, |h| f(h).map(|()| OK))
-}
-
-/// [`call`] for a function that may succeed with a status other than
-/// fmi2OK (fmi2Warning, after logging why).
-fn call_with_status<M: Model>(
-    c: Component,
-    func: &str,
-    mask: u32,
-    f: impl FnOnce(&mut Handle<M>) -> FmiResult<Status>,
-) -> Status {
-    call_checked(c, func, None, mask, f)
 }
 
 /// [`call_in`] for an FMI 2.0 function.
@@ -378,14 +367,24 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Component) -> Status {
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: Component) -> Status {
-    const FUNC: &str = "fmi2ExitInitializationMode";
-    call_with_status::<M>(c, FUNC, allowed::EXIT_INIT, |h| {
+    let names = (Standard::Fmi2, "fmi2ExitInitializationMode");
+    exit_initialization_mode_in::<M>(names, c, allowed::EXIT_INIT)
+}
+
+/// fmi2ExitInitializationMode and fmi3ExitInitializationMode: a warning
+/// about the parameters is logged and returned as the warning status.
+pub(crate) fn exit_initialization_mode_in<M: Model>(
+    (standard, func): (Standard, &str),
+    c: Component,
+    mask: u32,
+) -> Status {
+    call_in::<M>(standard, c, func, None, mask, |h| {
         Ok(match h.inst.exit_initialization_mode()? {
             None => OK,
             Some(warning) => {
                 h.inst
                     .logger
-                    .log(Category::Warning, format_args!("{FUNC}: {warning}"));
+                    .log(Category::Warning, format_args!("{func}: {warning}"));
                 WARNING
             }
         })

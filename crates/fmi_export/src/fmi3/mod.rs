@@ -31,7 +31,7 @@ pub mod values;
 
 use crate::ffi::{self, c_str, call_in, into_component, out_ptr, slice, Component, FmuState};
 use crate::instance::{allowed3, FmiError, FmiResult, Instance, Kind, Standard};
-use crate::log::{Category, LogMessageFn, Logger, OK, WARNING};
+use crate::log::{Category, LogMessageFn, Logger, OK};
 use crate::{Exchange, Model};
 use std::ffi::{c_char, c_void};
 use std::panic::catch_unwind;
@@ -221,18 +221,8 @@ pub unsafe fn enter_initialization_mode<M: Model>(
 /// A model-exchange instance is then in EventMode, a co-simulation one in
 /// Step Mode (eventModeUsed = false).
 pub unsafe fn exit_initialization_mode<M: Model>(c: Component) -> Status {
-    const FUNC: &str = "fmi3ExitInitializationMode";
-    call_in::<M>(FMI3, c, FUNC, None, allowed3::EXIT_INIT, |h| {
-        Ok(match h.inst.exit_initialization_mode()? {
-            None => OK,
-            Some(warning) => {
-                h.inst
-                    .logger
-                    .log(Category::Warning, format_args!("{FUNC}: {warning}"));
-                WARNING
-            }
-        })
-    })
+    let names = (FMI3, "fmi3ExitInitializationMode");
+    ffi::exit_initialization_mode_in::<M>(names, c, allowed3::EXIT_INIT)
 }
 
 pub unsafe fn terminate<M: Model>(c: Component) -> Status {
