@@ -322,6 +322,13 @@ fn run_once() {
         "run-once: {} accepted, {} rejected steps, {} evaluations; a_z_s_rms {:.12e}, a_z_s_wrms {:.12e}",
         c.accepted, c.rejected, c.nfev, s.a_z_s_rms, s.a_z_s_wrms
     );
+    // the other ride statistics, for their accuracy table (SOLVER.md §5.2)
+    let e = |v: [f64; 4]| v.map(|x| format!("{x:.12e}")).join(" ");
+    println!(
+        "run-once: f_tire_dyn_rms {}; defl_max {}",
+        e(s.f_tire_dyn_rms),
+        e(s.defl_max)
+    );
 }
 
 fn rhs_cost() {
