@@ -26,6 +26,16 @@ pub const N_WK: usize = 8;
 /// The W_k filter of ISO 2631-1 (the one the run integrates).
 pub const WK_FILTER: Wk = Wk::new();
 
+/// How far an error of each state reaches into the output a_w, which is
+/// all that `a_z_s_wrms` reads of the filter: the peak |a_w| after a unit
+/// change of that state alone, with zero input (the 8 free responses of
+/// the cascade; test `the_states_reach_the_output_as_tabled`). The last
+/// section's first state is a_w itself (1); its second, a_w'/w2, reaches
+/// it through the 100 Hz low pass at 0.456. The solver weighs each state's
+/// error by this (docs/MODEL.md §12), so that an error that a_w does not
+/// see does not shorten the steps.
+pub const WK_REACH: [f64; N_WK] = [0.8246, 1.2051, 0.7746, 0.8481, 0.4910, 0.3480, 1.0, 0.4559];
+
 /// One section d + (c1 w^2 + c2 w s) / (s^2 + (w/q) s + w^2): with
 /// z1 = w^2 x1, z2 = w x2 of the controllable canonical form, the states
 /// z1' = w z2, z2' = w (u - z1 - z2/q) and the output
@@ -227,6 +237,41 @@ mod tests {
             assert!(
                 (peak / g - 1.0).abs() < 1e-4,
                 "{f} Hz: peak {peak:.6}, gain {g:.6}"
+            );
+        }
+    }
+
+    /// The free responses of the cascade peak in a_w as `WK_REACH` says
+    /// (RK4 at 1e-5 s over the 3 s in which they peak, to 1e-3).
+    #[test]
+    fn the_states_reach_the_output_as_tabled() {
+        let wk = Wk::new();
+        let h = 1e-5;
+        let rhs = |x: &[f64; N_WK]| {
+            let mut dx = [0.0; N_WK];
+            wk.eval(x, 0.0, &mut dx);
+            dx
+        };
+        let add = |a: &[f64; N_WK], k: &[f64; N_WK], c: f64| -> [f64; N_WK] {
+            std::array::from_fn(|i| a[i] + c * k[i])
+        };
+        for (j, &want) in super::WK_REACH.iter().enumerate() {
+            let mut x = [0.0; N_WK];
+            x[j] = 1.0;
+            let mut peak: f64 = wk.output(&x, 0.0).abs();
+            for _ in 0..300_000 {
+                let k1 = rhs(&x);
+                let k2 = rhs(&add(&x, &k1, h / 2.0));
+                let k3 = rhs(&add(&x, &k2, h / 2.0));
+                let k4 = rhs(&add(&x, &k3, h));
+                x = std::array::from_fn(|i| {
+                    x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                });
+                peak = peak.max(wk.output(&x, 0.0).abs());
+            }
+            assert!(
+                (peak - want).abs() < 1e-3,
+                "state {j}: peak {peak:.5}, tabled {want}"
             );
         }
     }

@@ -7,7 +7,7 @@ use crate::model::{
     Z_S, Z_U,
 };
 use crate::modes::Modes;
-use crate::ride::{N_WK, WK_FILTER};
+use crate::ride::{N_WK, WK_FILTER, WK_REACH};
 use crate::road::{EdgeTracker, Ramp, SquareWave};
 use crate::solver::{pow_approx, Counters, Dopri5, Rhs, SolverError, Step, StepEnd};
 use sim_base::blob::{BlobError, Reader, Writer};

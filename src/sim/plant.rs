@@ -53,18 +53,22 @@ pub(super) const fn rides(n: usize) -> bool {
 /// The angular frequency (rad/s) that turns the position tolerance into
 /// the absolute tolerance of the W_k states, which are accelerations
 /// (m/s2): tol m of travel at 5 Hz, the middle of the car's band, is
-/// tol (2 pi 5)^2 m/s2. Measured (docs/MODEL.md §12): with it the ride
-/// metrics cost 7 % more steps at tol 1e-6 and a_z_s_wrms is within
-/// 10 tol; with tol m/s2 it would take 2.4 times the steps.
+/// tol (2 pi 5)^2 m/s2. Measured (docs/MODEL.md §12, docs/SOLVER.md
+/// §5.2): with it the ride metrics cost 5 % more steps at tol 1e-6 and
+/// a_z_s_wrms is within 10 tol from tol 1e-5 to 1e-9 (25 tol at 1e-4);
+/// with tol m/s2 it would take 2.4 times the steps.
 const OMEGA_REF: f64 = 2.0 * std::f64::consts::PI * 5.0;
 
 /// The absolute tolerances of the layout of `N` states for tolerance
 /// `tol`: tol for the mechanical states (m, rad, m/s, rad/s) and the
-/// quadratures, tol OMEGA_REF^2 for the W_k states.
+/// quadratures, tol OMEGA_REF^2 for the W_k states, divided by how far
+/// each one's error reaches into a_w (`WK_REACH`, MODEL.md §12): a_w is
+/// all the statistics read of the filter, and the 100 Hz low pass's
+/// second state, which reaches it at 0.46, shortened 2 % of the steps.
 pub(super) fn abs_tolerances<const N: usize>(tol: f64) -> [f64; N] {
     std::array::from_fn(|i| {
         if rides(N) && (WK..WK + N_WK).contains(&i) {
-            tol * OMEGA_REF * OMEGA_REF
+            tol * OMEGA_REF * OMEGA_REF / WK_REACH[i - WK]
         } else {
             tol
         }
