@@ -2,17 +2,15 @@
 //! same library: every one of the 75 symbols resolves, co-simulation and
 //! model exchange give the FMI 2.0 runs to the bit (same Model, same
 //! Instance underneath), and FMU states roll back and serialize to the bit.
-//! The state machine and refused input are in tests/fmi3_machine.rs, Road's
-//! library in tests/fmi3_road.rs, random call sequences in
-//! tests/fmi3_fuzz.rs; the test master is tests/common/fmi3.rs.
+//! The state machine and refused input are in tests/fmi3/machine.rs, Road's
+//! library in tests/fmi3/road.rs, random call sequences in
+//! tests/fmi3/fuzz.rs; the test master is tests/common/fmi3.rs.
 //!
-//! Run: `cargo test --release --test fmi3_abi`.
+//! Run: `cargo test --release --test fmi3 -- abi::`.
 
-mod common;
-
-use common::fmi3::*;
-use common::helpers::*;
-use common::*;
+use crate::common::fmi3::*;
+use crate::common::helpers::*;
+use crate::common::*;
 use fullcar::sim::{N_INDICATORS, N_STATES};
 
 fn bits(v: &[f64]) -> Vec<u64> {

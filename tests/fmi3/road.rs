@@ -5,13 +5,11 @@
 //! road_mode = 0, both in FMI 3.0) equal to the bit to the same coupling in
 //! FMI 2.0.
 //!
-//! Run: `cargo test --release --workspace --test fmi3_road` (or build road_fmu first).
+//! Run: `cargo test --release --workspace --test fmi3 -- road::` (or build road_fmu first).
 
-mod common;
-
-use common::fmi3::*;
-use common::helpers::*;
-use common::*;
+use crate::common::fmi3::*;
+use crate::common::helpers::*;
+use crate::common::*;
 use std::ffi::CString;
 use std::sync::OnceLock;
 
@@ -23,7 +21,7 @@ struct RoadLib {
     fns3: &'static Fns3,
 }
 
-// SAFETY: as for common::Lib: immutable function pointers of a library never unloaded.
+// SAFETY: as for crate::common::Lib: immutable function pointers of a library never unloaded.
 unsafe impl Send for RoadLib {}
 // SAFETY: as for Send.
 unsafe impl Sync for RoadLib {}

@@ -8,13 +8,11 @@
 //! of the other. Nothing crashes; each refusal but the instantiation ones
 //! leaves the instance Terminated, and fmi3Reset makes it usable again.
 //!
-//! Run: `cargo test --release --test fmi3_input`.
+//! Run: `cargo test --release --test fmi3 -- input::`.
 
-mod common;
-
-use common::fmi3::*;
-use common::helpers::*;
-use common::*;
+use crate::common::fmi3::*;
+use crate::common::helpers::*;
+use crate::common::*;
 use fullcar::sim::N_STATES;
 use std::ptr::{null, null_mut};
 

@@ -6,14 +6,12 @@
 //! a NaN, every message comes with its instanceEnvironment, nothing
 //! crashes, and every instance (with its FMU states) can be freed.
 //!
-//! `cargo test --release --test fmi3_fuzz`; FULLCAR_FUZZ3_CASES sets the
+//! `cargo test --release --test fmi3 -- fuzz::`; FULLCAR_FUZZ3_CASES sets the
 //! number of sequences per kind (default 300, 60 in a debug build).
 
-mod common;
-
-use common::fmi3::*;
-use common::helpers::vrs_of;
-use common::*;
+use crate::common::fmi3::*;
+use crate::common::helpers::vrs_of;
+use crate::common::*;
 use fullcar::sim::{N_INDICATORS, N_STATES};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
@@ -104,7 +102,7 @@ fn fail(msg: String) -> Result<(), TestCaseError> {
 }
 
 impl Case {
-    /// The states `op` is legal in (FMI 3.0, as tests/fmi3_machine.rs tables them), for
+    /// The states `op` is legal in (FMI 3.0, as tests/fmi3/machine.rs tables them), for
     /// this kind of instance; `None`: refused whatever the state.
     fn legal(&self, op: &Op) -> Option<&'static [St]> {
         const ANY: &[St] = &[

@@ -13,13 +13,11 @@
 //! too, and nothing but reading, FMU states, reset and free is legal after
 //! termination (the Reference-FMUs also let fmi3Set* through in Terminated).
 //!
-//! Run: `cargo test --release --test fmi3_machine`.
+//! Run: `cargo test --release --test fmi3 -- machine::`.
 
-mod common;
-
-use common::fmi3::*;
-use common::helpers::H;
-use common::*;
+use crate::common::fmi3::*;
+use crate::common::helpers::H;
+use crate::common::*;
 use fullcar::sim::{N_INDICATORS, N_STATES};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
