@@ -186,25 +186,20 @@ pub mod allowed {
 /// the masks follow FMI 2.0's: values can be read after a failure (Error,
 /// StepDiscarded) for debugging.
 pub mod allowed3 {
+    use super::allowed;
     use super::Phase::*;
-    const ANY: u32 = super::allowed::FMU_STATE;
-    const ME_RUNNING: u32 = EventMode as u32 | ContinuousTimeMode as u32;
+    const ANY: u32 = allowed::FMU_STATE;
     pub const SET_DEBUG_LOGGING: u32 = ANY;
-    pub const ENTER_INIT: u32 = Instantiated as u32;
-    pub const EXIT_INIT: u32 = InitializationMode as u32;
-    pub const TERMINATE: u32 = StepComplete as u32 | StepFailed as u32 | ME_RUNNING;
+    pub const ENTER_INIT: u32 = allowed::ENTER_INIT;
+    pub const EXIT_INIT: u32 = allowed::EXIT_INIT;
+    pub const TERMINATE: u32 = allowed::TERMINATE;
     pub const RESET: u32 = ANY;
     /// also in Instantiated: the values of the start values
     pub const GET: u32 = ANY;
     /// Float64 inputs are continuous: also in ContinuousTimeMode.
-    pub const SET_FLOAT: u32 = Instantiated as u32
-        | InitializationMode as u32
-        | StepComplete as u32
-        | EventMode as u32
-        | ContinuousTimeMode as u32;
+    pub const SET_FLOAT: u32 = allowed::SET_REAL;
     /// the discrete types: not in ContinuousTimeMode
-    pub const SET_DISCRETE: u32 =
-        Instantiated as u32 | InitializationMode as u32 | StepComplete as u32 | EventMode as u32;
+    pub const SET_DISCRETE: u32 = allowed::SET_INT;
     pub const FMU_STATE: u32 = ANY;
     /// functions of capabilities this glue does not declare (directional
     /// and adjoint derivatives, clocks, configuration mode, variable
@@ -214,17 +209,16 @@ pub mod allowed3 {
 
     // co-simulation
     pub const ENTER_STEP_MODE: u32 = EventMode as u32;
-    pub const GET_OUTPUT_DERIVATIVES: u32 =
-        StepComplete as u32 | StepFailed as u32 | Terminated as u32 | Error as u32;
-    pub const DO_STEP: u32 = StepComplete as u32;
+    pub const GET_OUTPUT_DERIVATIVES: u32 = allowed::GET_OUTPUT_DERIVATIVES;
+    pub const DO_STEP: u32 = allowed::DO_STEP;
 
-    // model exchange
+    // model exchange (the same masks as FMI 2.0 but fmi3EnterEventMode's,
+    // which FMI 3.0 allows from ContinuousTimeMode only)
     pub const ENTER_EVENT_MODE: u32 = ContinuousTimeMode as u32;
-    pub const UPDATE_DISCRETE_STATES: u32 = EventMode as u32;
-    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = EventMode as u32;
-    pub const COMPLETED_INTEGRATOR_STEP: u32 = ContinuousTimeMode as u32;
-    pub const SET_TIME: u32 = ME_RUNNING;
-    pub const SET_CONTINUOUS_STATES: u32 = ContinuousTimeMode as u32;
-    pub const GET_STATE_ARRAYS: u32 =
-        InitializationMode as u32 | ME_RUNNING | Terminated as u32 | Error as u32;
+    pub const UPDATE_DISCRETE_STATES: u32 = allowed::NEW_DISCRETE_STATES;
+    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = allowed::ENTER_CONTINUOUS_TIME_MODE;
+    pub const COMPLETED_INTEGRATOR_STEP: u32 = allowed::COMPLETED_INTEGRATOR_STEP;
+    pub const SET_TIME: u32 = allowed::SET_TIME;
+    pub const SET_CONTINUOUS_STATES: u32 = allowed::SET_CONTINUOUS_STATES;
+    pub const GET_STATE_ARRAYS: u32 = allowed::GET_EVENT_INDICATORS;
 }

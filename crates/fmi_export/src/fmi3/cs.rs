@@ -7,7 +7,7 @@
 use super::{call, put_bool, Bool, Status};
 use crate::ffi::{call_in, out_ptr, slice, slice_mut, Component};
 use crate::instance::{allowed3, FmiError, Kind, Phase, Standard};
-use crate::log::{DISCARD, OK};
+use crate::log::OK;
 use crate::Model;
 
 const CS: Option<Kind> = Some(Kind::CoSimulation);
@@ -79,15 +79,7 @@ pub unsafe fn do_step<M: Model>(
         put_bool(early_return, "earlyReturn", false)?;
         put_bool(terminate_simulation, "terminateSimulation", discarded)?;
         *reached = h.inst.core.last_successful_time;
-        match result {
-            Ok(()) => Ok(OK),
-            Err(FmiError::Discard(m)) => {
-                h.inst
-                    .logger
-                    .log(crate::log::Category::Discard, format_args!("{FUNC}: {m}"));
-                Ok(DISCARD)
-            }
-            Err(e) => Err(e),
-        }
+        // a discard is logged and returned by call_in, as any error
+        result.map(|()| OK)
     })
 }

@@ -40,7 +40,6 @@ pub type Status = ffi::Status;
 /// fmi3Boolean is C `bool`; read as a byte, so that any value the master
 /// passes is defined (non-zero is true).
 pub type Bool = u8;
-pub type Instance3 = Component;
 
 const FMI3: Standard = Standard::Fmi3;
 
