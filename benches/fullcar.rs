@@ -2,7 +2,7 @@
 //! `out/work_precision.csv`; asserts nothing. Draw the diagram with
 //! `.venv/bin/python tools/plot_work_precision.py`.
 //!
-//! cargo bench --bench fullcar [-- quick | fmu]
+//! cargo bench --bench fullcar [-- quick | fmu | fmu-min [name=value ...] | run-once ...]
 //!
 //! For the default run (square wave, sigma 1, alpha 0, beta 180, 20 s) it
 //! measures, per method and tolerance (or RK4 step): the wall time of one run
@@ -105,6 +105,17 @@ fn main() {
         // one default run of 20 s in one call, for instruction counts
         // under callgrind (the timing tables repeat every run)
         run_once();
+        return;
+    }
+    if std::env::args().any(|a| a == "fmu-min") {
+        // the default run alone, many times: for a side-by-side comparison
+        // with another build on a noisy machine
+        fmu_min(
+            &std::env::args()
+                .skip_while(|a| a != "fmu-min")
+                .skip(1)
+                .collect::<Vec<_>>(),
+        );
         return;
     }
     if std::env::args().any(|a| a == "fmu") {
@@ -297,6 +308,45 @@ fn fmu_time(reps: usize) {
             );
         }
     }
+}
+
+/// `fmu-min [name=value ...]`: the default run at tol 1e-6 (or the one
+/// the table names give) as one 20 s doStep through the FMI layer, 60
+/// times; prints the fastest, the first quartile and the median in ms.
+/// The fastest of many runs is the figure least moved by other work on a
+/// shared machine.
+fn fmu_min(params: &[String]) {
+    use fmi_export::instance::Instance;
+    use fmi_export::log::{CallbackFunctions, Logger};
+    let silent = CallbackFunctions::none();
+    let started = || {
+        let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
+        for kv in params {
+            let (name, v) = kv.split_once('=').expect("name=value");
+            let row = fullcar::fmi::by_name(name).expect("a variable");
+            let vr = fullcar::fmi::vr(name).expect("a variable");
+            let v: f64 = v.parse().expect("a number");
+            inst.set_values(row.ty, &[vr], &[v]).expect("parameter");
+        }
+        inst.setup_experiment(Some(1e-6), 0.0, Some(T_END))
+            .expect("setup");
+        inst.enter_initialization_mode().expect("enter init");
+        inst.exit_initialization_mode().expect("exit init");
+        inst
+    };
+    let mut times = Vec::new();
+    for _ in 0..60 {
+        let mut inst = started();
+        let t = Instant::now();
+        inst.do_step(0.0, T_END).expect("doStep");
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        black_box(&inst);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "fmu-min: min {:.3} q25 {:.3} median {:.3}",
+        times[0], times[15], times[30]
+    );
 }
 
 /// `run-once [tol=T] [name=value ...]`: one 20 s run in one call of the
