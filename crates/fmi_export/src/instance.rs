@@ -28,6 +28,8 @@ pub enum FmiError {
         vr: u32,
         name: &'static str,
         want: VarType,
+        /// whose type names the message uses
+        standard: Standard,
     },
     NotSettable {
         name: &'static str,
@@ -58,9 +60,16 @@ impl std::fmt::Display for FmiError {
             }
             FmiError::Null { arg } => write!(f, "argument {arg} is NULL"),
             FmiError::UnknownVr { vr } => write!(f, "unknown value reference {vr}"),
-            FmiError::WrongType { vr, name, want } => {
-                write!(f, "value reference {vr} ({name}) is not of type {want:?}")
-            }
+            FmiError::WrongType {
+                vr,
+                name,
+                want,
+                standard,
+            } => write!(
+                f,
+                "value reference {vr} ({name}) is not of type {}",
+                standard.type_name(*want)
+            ),
             FmiError::NotSettable { name, why } => write!(f, "{name} cannot be set: {why}"),
             FmiError::BadValue { name, value, rule } => {
                 write!(f, "{name} = {value:?} is invalid: {rule}")
@@ -293,7 +302,13 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    fn var(vr: u32, want: VarType) -> FmiResult<&'static Var<M::Config, M::Snapshot>> {
+    /// The row of `vr`, if it is of type `want` (a mismatch is named in
+    /// `standard`'s type names).
+    fn var(
+        standard: Standard,
+        vr: u32,
+        want: VarType,
+    ) -> FmiResult<&'static Var<M::Config, M::Snapshot>> {
         let v = M::vars()
             .get(vr as usize)
             .ok_or(FmiError::UnknownVr { vr })?;
@@ -302,6 +317,7 @@ impl<M: Model> Instance<M> {
                 vr,
                 name: v.name,
                 want,
+                standard,
             });
         }
         Ok(v)
@@ -453,7 +469,7 @@ impl<M: Model> Instance<M> {
         mut put: impl FnMut(usize, f64),
     ) -> FmiResult {
         for (i, &vr) in vrs.iter().enumerate() {
-            let v = Self::var(vr, ty)?;
+            let v = Self::var(self.standard, vr, ty)?;
             let o = self.get(v)?;
             if !o.is_finite() {
                 // never a NaN or an infinity with fmi2OK
@@ -536,10 +552,10 @@ impl<M: Model> Instance<M> {
         value: impl Fn(usize) -> f64,
     ) -> FmiResult {
         for (i, &vr) in vrs.iter().enumerate() {
-            self.check_set(Self::var(vr, ty)?, value(i))?;
+            self.check_set(Self::var(self.standard, vr, ty)?, value(i))?;
         }
         for (i, &vr) in vrs.iter().enumerate() {
-            self.apply_set(Self::var(vr, ty)?, value(i));
+            self.apply_set(Self::var(self.standard, vr, ty)?, value(i));
         }
         // Model Exchange: the model sees its inputs at once (there is no
         // step to hand them over at)
@@ -561,7 +577,7 @@ impl<M: Model> Instance<M> {
     ) -> FmiResult {
         let mut slots = Vec::with_capacity(vrs.len());
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
-            let v = Self::var(vr, VarType::Real)?;
+            let v = Self::var(self.standard, vr, VarType::Real)?;
             let Access::Input(k) = v.access else {
                 return Err(FmiError::NotSettable {
                     name: v.name,
@@ -605,9 +621,10 @@ impl<M: Model> Instance<M> {
         orders: &[i32],
         out: &mut [f64],
     ) -> FmiResult {
+        let standard = self.standard;
         let snap = self.snapshot()?;
         for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
-            let v = Self::var(vr, VarType::Real)?;
+            let v = Self::var(standard, vr, VarType::Real)?;
             if v.causality != Causality::Output {
                 return Err(FmiError::Invalid(format!("{} is not an output", v.name)));
             }

@@ -33,6 +33,19 @@ impl Standard {
             Standard::Fmi3 => "fmi3",
         }
     }
+
+    /// The name of a variable type in this standard (for log messages):
+    /// FMI 2.0's Real and Integer are FMI 3.0's Float64 and Int32.
+    pub fn type_name(self, ty: model_description::VarType) -> &'static str {
+        use model_description::VarType::*;
+        match (self, ty) {
+            (Standard::Fmi2, Real) => "Real",
+            (Standard::Fmi2, Integer) => "Integer",
+            (Standard::Fmi3, Real) => "Float64",
+            (Standard::Fmi3, Integer) => "Int32",
+            (_, Boolean) => "Boolean",
+        }
+    }
 }
 
 /// What an instance serves: fmi2Instantiate's fmuType.

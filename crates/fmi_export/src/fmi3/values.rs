@@ -10,7 +10,7 @@
 
 use super::{call, Bool, Status};
 use crate::ffi::{slice, slice_mut, Component};
-use crate::instance::{allowed3, FmiError, FmiResult, Instance};
+use crate::instance::{allowed3, FmiError, FmiResult, Instance, Standard};
 use crate::{Model, VarType};
 use std::ffi::c_char;
 
@@ -26,14 +26,6 @@ fn check_n_values(n_vr: usize, n_values: usize) -> FmiResult {
 }
 
 /// The FMI 3.0 name of a table type.
-fn type_name(ty: VarType) -> &'static str {
-    match ty {
-        VarType::Real => "Float64",
-        VarType::Integer => "Int32",
-        VarType::Boolean => "Boolean",
-    }
-}
-
 fn get_as<M: Model, T: Copy>(
     (c, func, ty): (Component, &str, VarType),
     (vr, n_vr): (*const u32, usize),
@@ -45,20 +37,7 @@ fn get_as<M: Model, T: Copy>(
         let vrs = slice(vr, n_vr, "valueReferences")?;
         let out = slice_mut(values, n_values, "values")?;
         inst.get_values_with(ty, vrs, |i, x| out[i] = conv(x))
-            .map_err(in_fmi3_types)
     })
-}
-
-/// A type mismatch named with FMI 3.0's type names (the table's are FMI
-/// 2.0's).
-fn in_fmi3_types(e: FmiError) -> FmiError {
-    match e {
-        FmiError::WrongType { vr, name, want } => FmiError::Invalid(format!(
-            "value reference {vr} ({name}) is not of type {}",
-            type_name(want)
-        )),
-        e => e,
-    }
 }
 
 fn set_as<M: Model, T: Copy>(
@@ -76,7 +55,6 @@ fn set_as<M: Model, T: Copy>(
         let vrs = slice(vr, n_vr, "valueReferences")?;
         let vals = slice(values, n_values, "values")?;
         inst.set_values_with(ty, vrs, |i| conv(vals[i]))
-            .map_err(in_fmi3_types)
     })
 }
 
@@ -93,7 +71,7 @@ fn none_of<M: Model>(c: Component, func: &str, mask: u32, vr: *const u32, n_vr: 
                 Some(v) => FmiError::Invalid(format!(
                     "value reference {vr} ({}) is of type {}, not {ty}",
                     v.name,
-                    type_name(v.ty)
+                    Standard::Fmi3.type_name(v.ty)
                 )),
                 None => FmiError::UnknownVr { vr },
             }),
