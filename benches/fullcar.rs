@@ -110,12 +110,7 @@ fn main() {
     if std::env::args().any(|a| a == "fmu-min") {
         // the default run alone, many times: for a side-by-side comparison
         // with another build on a noisy machine
-        fmu_min(
-            &std::env::args()
-                .skip_while(|a| a != "fmu-min")
-                .skip(1)
-                .collect::<Vec<_>>(),
-        );
+        fmu_min(&args_after("fmu-min"));
         return;
     }
     if std::env::args().any(|a| a == "fmu") {
@@ -226,10 +221,7 @@ fn main() {
 /// that records outputs does (each read after a step computes the outputs
 /// once).
 fn fmu_time(reps: usize) {
-    use fmi_export::instance::Instance;
-    use fmi_export::log::{CallbackFunctions, Logger};
     use fmi_export::VarType;
-    let silent = CallbackFunctions::none();
     // the positions: the first 7 states
     let positions: Vec<u32> = fullcar::fmi::STATE_NAMES[..7]
         .iter()
@@ -237,11 +229,11 @@ fn fmu_time(reps: usize) {
         .collect();
     // the paper's model (the run of before the ride metrics), the default
     // (with them), and the unilateral tire
-    type Params = &'static [(&'static str, VarType, f64)];
+    type Params = &'static [(&'static str, f64)];
     let variants: [(&str, Params); 3] = [
-        ("ride_metrics=0", &[("ride_metrics", VarType::Boolean, 0.0)]),
+        ("ride_metrics=0", &[("ride_metrics", 0.0)]),
         ("default", &[]),
-        ("tire_contact=1", &[("tire_contact", VarType::Integer, 1.0)]),
+        ("tire_contact=1", &[("tire_contact", 1.0)]),
     ];
     println!(
         "\nFMU time through the FMI layer (default road, median of {reps}):\n{:>15} {:>7} {:>10} {:>12} {:>18} {:>8}",
@@ -249,19 +241,7 @@ fn fmu_time(reps: usize) {
     );
     for tol in [1e-6, 1e-8] {
         for (label, params) in variants {
-            // an instance of the run, initialized
-            let started = || {
-                let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
-                for &(name, ty, v) in params {
-                    let vr = fullcar::fmi::vr(name).expect("parameter");
-                    inst.set_values(ty, &[vr], &[v]).expect("parameter");
-                }
-                inst.setup_experiment(Some(tol), 0.0, Some(T_END))
-                    .expect("setup");
-                inst.enter_initialization_mode().expect("enter init");
-                inst.exit_initialization_mode().expect("exit init");
-                inst
-            };
+            let started = || started(params, tol);
             let time = |n: u64, read: bool| {
                 // one untimed run first, so that the timed ones do not pay for
                 // cold caches and branch predictors
@@ -310,33 +290,47 @@ fn fmu_time(reps: usize) {
     }
 }
 
+/// An instance of the run through the FMI layer, with the parameters
+/// `params` (table names and values) set, initialized for tolerance `tol`.
+fn started(params: &[(&str, f64)], tol: f64) -> fmi_export::instance::Instance<Sim> {
+    use fmi_export::log::{CallbackFunctions, Logger};
+    let logger = Logger::new(CallbackFunctions::none(), "bench", false);
+    let mut inst = fmi_export::instance::Instance::new(logger);
+    for &(name, v) in params {
+        let row = fullcar::fmi::by_name(name).expect("a variable");
+        let vr = fullcar::fmi::vr(name).expect("a variable");
+        inst.set_values(row.ty, &[vr], &[v]).expect("parameter");
+    }
+    inst.setup_experiment(Some(tol), 0.0, Some(T_END))
+        .expect("setup");
+    inst.enter_initialization_mode().expect("enter init");
+    inst.exit_initialization_mode().expect("exit init");
+    inst
+}
+
+/// The `name=value` arguments after the mode `mode` (others, such as
+/// cargo's `--bench`, are passed over).
+fn args_after(mode: &str) -> Vec<(String, f64)> {
+    std::env::args()
+        .skip_while(|a| a != mode)
+        .skip(1)
+        .filter_map(|kv| {
+            let (k, v) = kv.split_once('=')?;
+            Some((k.to_string(), v.parse().expect("a number")))
+        })
+        .collect()
+}
+
 /// `fmu-min [name=value ...]`: the default run at tol 1e-6 (or the one
 /// the table names give) as one 20 s doStep through the FMI layer, 60
 /// times; prints the fastest, the first quartile and the median in ms.
 /// The fastest of many runs is the figure least moved by other work on a
 /// shared machine.
-fn fmu_min(params: &[String]) {
-    use fmi_export::instance::Instance;
-    use fmi_export::log::{CallbackFunctions, Logger};
-    let silent = CallbackFunctions::none();
-    let started = || {
-        let mut inst: Instance<Sim> = Instance::new(Logger::new(silent, "bench", false));
-        for kv in params {
-            let (name, v) = kv.split_once('=').expect("name=value");
-            let row = fullcar::fmi::by_name(name).expect("a variable");
-            let vr = fullcar::fmi::vr(name).expect("a variable");
-            let v: f64 = v.parse().expect("a number");
-            inst.set_values(row.ty, &[vr], &[v]).expect("parameter");
-        }
-        inst.setup_experiment(Some(1e-6), 0.0, Some(T_END))
-            .expect("setup");
-        inst.enter_initialization_mode().expect("enter init");
-        inst.exit_initialization_mode().expect("exit init");
-        inst
-    };
+fn fmu_min(params: &[(String, f64)]) {
+    let params: Vec<(&str, f64)> = params.iter().map(|(k, v)| (k.as_str(), *v)).collect();
     let mut times = Vec::new();
     for _ in 0..60 {
-        let mut inst = started();
+        let mut inst = started(&params, 1e-6);
         let t = Instant::now();
         inst.do_step(0.0, T_END).expect("doStep");
         times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -353,15 +347,11 @@ fn fmu_min(params: &[String]) {
 /// configuration given by table names, and its step counts.
 fn run_once() {
     let mut cfg = Config::default();
-    for kv in std::env::args().skip_while(|a| a != "run-once").skip(1) {
-        let Some((k, v)) = kv.split_once('=') else {
-            continue;
-        };
-        let v: f64 = v.parse().expect("a number");
+    for (k, v) in args_after("run-once") {
         if k == "tol" {
             cfg.tolerance = v;
         } else {
-            fullcar::fmi::set_parameter(&mut cfg, k, v).expect("a parameter");
+            fullcar::fmi::set_parameter(&mut cfg, &k, v).expect("a parameter");
         }
     }
     let mut sim = Sim::new(cfg);

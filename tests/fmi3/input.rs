@@ -200,8 +200,6 @@ fn null_output_arguments_are_refused_before_anything_happens() {
         &["fmi3CompletedIntegratorStep", "enterEventMode"],
         || unsafe { (me.f().fmi3CompletedIntegratorStep)(me.raw(), true, null_mut(), &mut e) },
     );
-    let mut n = 0usize;
-    let _ = &mut n;
     expect_error3(
         &me,
         &["fmi3GetNumberOfContinuousStates", "NULL"],
